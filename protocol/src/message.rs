@@ -1,0 +1,352 @@
+//! The messages a boat sends, as postcard payloads, with their size bounds.
+//!
+//! Every type here is `Copy`-cheap, fixed-capacity and heap-free. Each message
+//! type states `MAX_SIZE`, the largest postcard encoding of its body; the
+//! tests pin it against real encodings. Steps travel as their low 8 bits
+//! (`step`): every boat shares the step clock (GNSS time at sea), so a
+//! receiver rebuilds the full step as the one nearest its own, see
+//! [`nearest_step`].
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+use crate::Error;
+
+/// The most boats one fleet can hold (sender ids are `0..MAX_BOATS`; the
+/// frame header gives the id three bits).
+pub const MAX_BOATS: usize = 8;
+
+/// How many past moves each [`Report`] carries (`history[0]` is the newest).
+pub const HISTORY_LEN: usize = 8;
+
+/// How many cells one [`VisitDigest`] chunk carries, so that a digest frame
+/// fits the smallest LoRa payload (51 bytes).
+pub const DIGEST_CELLS: usize = 16;
+
+/// A grid cell, `row` 0 is north. One byte each: maps up to 255×255.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Cell {
+    pub row: u8,
+    pub col: u8,
+}
+
+/// One move of a boat: the 8 headings in the model's action order
+/// (codes 0..=7, clockwise from north) and `Stay` (code 8).
+///
+/// The action index of the policy network *is* the code of its move, so a
+/// move decoded from the air and an action chosen by the network never need
+/// a translation table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[repr(u8)]
+pub enum Move {
+    N = 0,
+    NE = 1,
+    E = 2,
+    SE = 3,
+    S = 4,
+    SW = 5,
+    W = 6,
+    NW = 7,
+    Stay = 8,
+}
+
+impl Move {
+    /// All nine codes, in code order.
+    pub const ALL: [Move; 9] = [
+        Move::N,
+        Move::NE,
+        Move::E,
+        Move::SE,
+        Move::S,
+        Move::SW,
+        Move::W,
+        Move::NW,
+        Move::Stay,
+    ];
+
+    /// The wire code (0..=8).
+    pub const fn code(self) -> u8 {
+        self as u8
+    }
+
+    /// The move of a wire code, `None` above 8.
+    pub const fn from_code(code: u8) -> Option<Move> {
+        if (code as usize) < Self::ALL.len() {
+            Some(Self::ALL[code as usize])
+        } else {
+            None
+        }
+    }
+}
+
+/// The life state of a boat, as it reports itself.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[repr(u8)]
+pub enum Health {
+    /// Patrolling normally.
+    Active = 0,
+    /// The battery is low; the boat still patrols.
+    LowBattery = 1,
+    /// The battery ends within a step or two; a Farewell follows.
+    Dying = 2,
+    /// The boat has stopped for good and is an obstacle.
+    Dead = 3,
+}
+
+impl Health {
+    const ALL: [Health; 4] = [
+        Health::Active,
+        Health::LowBattery,
+        Health::Dying,
+        Health::Dead,
+    ];
+}
+
+/// Health, fallback flag, intended next move and the last [`HISTORY_LEN`]
+/// moves of a boat, packed in 4 bytes on air.
+///
+/// Packing (little-endian `u32`): bits 31..30 health, bit 29 "running the
+/// fallback policy", bits 28..0 the nine move codes in base 9
+/// (`next + 9·history[0] + 9²·history[1] + …`; 9⁹ < 2²⁹). Any other value
+/// (a base-9 part ≥ 9⁹) is refused on decode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Trace {
+    pub health: Health,
+    pub fallback: bool,
+    /// The move the boat has committed to for the next step (`Stay` if
+    /// none): its intended next cell is its current cell moved by it.
+    pub next: Move,
+    /// Executed moves, newest first (`Stay` for a step it did not move).
+    pub history: [Move; HISTORY_LEN],
+}
+
+const BASE9_LIMIT: u32 = 387_420_489; // 9^9
+
+impl Trace {
+    /// The 4-byte packed form (see the type's documentation).
+    pub fn pack(&self) -> u32 {
+        let mut moves = 0u32;
+        for m in self.history.iter().rev() {
+            moves = moves * 9 + u32::from(m.code());
+        }
+        moves = moves * 9 + u32::from(self.next.code());
+        (u32::from(self.health as u8) << 30) | (u32::from(self.fallback) << 29) | moves
+    }
+
+    /// Inverse of [`Trace::pack`]; `None` for a word no trace packs to.
+    pub fn unpack(word: u32) -> Option<Trace> {
+        let mut moves = word & ((1 << 29) - 1);
+        if moves >= BASE9_LIMIT {
+            return None;
+        }
+        let health = Health::ALL[(word >> 30) as usize];
+        let fallback = (word >> 29) & 1 == 1;
+        let next = Move::ALL[(moves % 9) as usize];
+        moves /= 9;
+        let mut history = [Move::Stay; HISTORY_LEN];
+        for slot in history.iter_mut() {
+            *slot = Move::ALL[(moves % 9) as usize];
+            moves /= 9;
+        }
+        Some(Trace {
+            health,
+            fallback,
+            next,
+            history,
+        })
+    }
+}
+
+/// The human-readable (JSON) shape of a [`Trace`]; binary formats get the
+/// packed word.
+#[derive(Serialize, Deserialize)]
+struct TraceFields {
+    health: Health,
+    fallback: bool,
+    next: Move,
+    history: [Move; HISTORY_LEN],
+}
+
+impl Serialize for Trace {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        if serializer.is_human_readable() {
+            TraceFields {
+                health: self.health,
+                fallback: self.fallback,
+                next: self.next,
+                history: self.history,
+            }
+            .serialize(serializer)
+        } else {
+            self.pack().to_le_bytes().serialize(serializer)
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Trace {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        if deserializer.is_human_readable() {
+            let t = TraceFields::deserialize(deserializer)?;
+            Ok(Trace {
+                health: t.health,
+                fallback: t.fallback,
+                next: t.next,
+                history: t.history,
+            })
+        } else {
+            let bytes = <[u8; 4]>::deserialize(deserializer)?;
+            Trace::unpack(u32::from_le_bytes(bytes))
+                .ok_or_else(|| serde::de::Error::custom("invalid packed trace"))
+        }
+    }
+}
+
+/// What every boat sends every step (8 bytes of body, 16 on air).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Report {
+    /// Low 8 bits of the step this report is about.
+    pub step: u8,
+    /// The cell the boat is in at the start of that step.
+    pub cell: Cell,
+    /// Remaining moves the battery allows, saturated at 255.
+    pub battery: u8,
+    pub trace: Trace,
+}
+
+impl Report {
+    /// Largest postcard encoding of the body (it is also the smallest: a
+    /// Report is fixed-size).
+    pub const MAX_SIZE: usize = 1 + 2 + 1 + 4;
+}
+
+/// Why a boat says goodbye.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FarewellReason {
+    /// The battery is about to end; the boat stops at `cell` for good.
+    BatteryEmpty,
+    /// An operator shut the boat down.
+    Shutdown,
+    /// The boat hit a fault it cannot patrol through.
+    Fault,
+}
+
+/// The last message of a boat that is about to stop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Farewell {
+    /// Low 8 bits of the step at which the boat stops.
+    pub step: u8,
+    /// The cell it stops in (an obstacle from then on).
+    pub cell: Cell,
+    pub reason: FarewellReason,
+}
+
+impl Farewell {
+    pub const MAX_SIZE: usize = 1 + 2 + 1;
+}
+
+/// Sent at start and periodically: who the sender is and what it runs, so a
+/// boat on another model, map or protocol is detected, not mixed in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Hello {
+    pub protocol_version: u8,
+    pub fleet_id: u8,
+    /// The sender's boot epoch; it must equal the high 16 bits of the
+    /// frame's sequence number (checked on receipt).
+    pub boot_epoch: u16,
+    /// First 4 bytes of the SHA-256 of the model file the sender runs.
+    pub model_fingerprint: [u8; 4],
+    /// First 4 bytes of the map fingerprint the sender runs.
+    pub map_fingerprint: [u8; 4],
+}
+
+impl Hello {
+    pub const MAX_SIZE: usize = 1 + 1 + 3 + 4 + 4;
+}
+
+/// What the sender knows of one water cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CellVisit {
+    /// Steps since the last visit the sender knows of, relative to the
+    /// digest's `step`; 255 means "never, or 255 steps ago or more".
+    pub age: u8,
+    /// Visits the sender has counted in this cell, saturated at 255.
+    pub visits: u8,
+}
+
+impl CellVisit {
+    /// The age that means "not visited within the last 254 steps".
+    pub const NEVER: u8 = u8::MAX;
+}
+
+/// One chunk of the anti-entropy digest: the visit state of
+/// `cells.len()` consecutive water cells (row-major order over the map's
+/// water cells), starting at water cell number `first_water_cell`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct VisitDigest {
+    /// Low 8 bits of the step the ages are relative to.
+    pub step: u8,
+    pub first_water_cell: u16,
+    pub cells: heapless::Vec<CellVisit, DIGEST_CELLS>,
+}
+
+impl VisitDigest {
+    pub const MAX_SIZE: usize = 1 + 3 + 1 + 2 * DIGEST_CELLS;
+}
+
+/// Any message, as carried in a frame's payload (postcard enum: the tag is
+/// one byte).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Message {
+    Report(Report),
+    Farewell(Farewell),
+    Hello(Hello),
+    VisitDigest(VisitDigest),
+}
+
+impl Message {
+    /// Largest payload of any message (tag included).
+    pub const MAX_SIZE: usize = 1 + max(
+        max(Report::MAX_SIZE, Farewell::MAX_SIZE),
+        max(Hello::MAX_SIZE, VisitDigest::MAX_SIZE),
+    );
+
+    /// Largest payload of this message's type (tag included).
+    pub fn max_size(&self) -> usize {
+        1 + match self {
+            Message::Report(_) => Report::MAX_SIZE,
+            Message::Farewell(_) => Farewell::MAX_SIZE,
+            Message::Hello(_) => Hello::MAX_SIZE,
+            Message::VisitDigest(_) => VisitDigest::MAX_SIZE,
+        }
+    }
+
+    /// Encodes the payload into `out`, returning its length.
+    pub fn encode(&self, out: &mut [u8]) -> Result<usize, Error> {
+        postcard::to_slice(self, out)
+            .map(|written| written.len())
+            .map_err(|_| Error::EncodeBufferTooSmall)
+    }
+
+    /// Decodes a whole payload; every byte must belong to the message.
+    pub fn decode(payload: &[u8]) -> Result<Message, Error> {
+        let (message, rest) =
+            postcard::take_from_bytes(payload).map_err(|_| Error::DecodeMalformedPayload)?;
+        if rest.is_empty() {
+            Ok(message)
+        } else {
+            Err(Error::DecodeTrailingBytes)
+        }
+    }
+}
+
+const fn max(a: usize, b: usize) -> usize {
+    if a > b { a } else { b }
+}
+
+/// Rebuilds a full step number from its low 8 bits: the one nearest to
+/// `local_step` (serial-number arithmetic, RFC 1982, over 8 bits). Valid
+/// while sender and receiver clocks agree within ±127 steps.
+/// `None` when the nearest step would be before step 0.
+pub fn nearest_step(low: u8, local_step: u32) -> Option<u32> {
+    let delta = i32::from(low.wrapping_sub(local_step as u8) as i8);
+    local_step.checked_add_signed(delta)
+}
