@@ -41,6 +41,9 @@ pub const LONG_FRAMES_PER_EPOCH: u16 = 4;
 /// heard for a while (so gaps of up to 2 304 frames are bridged).
 pub const SEQ_SEARCH_BLOCKS: u32 = 8;
 
+// Every message fits the smallest LoRa payload, even in long form.
+const _: () = assert!(LONG_HEADER_LEN + Message::MAX_SIZE + MIC_LEN <= MAX_FRAME_LEN);
+
 const LONG_FLAG: u8 = 0b0000_1000;
 const SENDER_MASK: u8 = 0b0000_0111;
 

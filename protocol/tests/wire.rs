@@ -168,7 +168,6 @@ mod sizes {
                 frame_len(m, SeqForm::Long)
             );
         }
-        assert!(LONG_HEADER_LEN + Message::MAX_SIZE + MIC_LEN <= 51);
     }
 }
 
