@@ -111,6 +111,9 @@ pub fn seal(
     if usize::from(header.sender) >= MAX_BOATS {
         return Err(Error::EncodeInvalidSender(header.sender));
     }
+    if header.version > 0x0f {
+        return Err(Error::EncodeInvalidField);
+    }
     if let Message::VisitDigest(d) = message
         && d.cells.is_empty()
     {
@@ -142,6 +145,17 @@ pub fn seal(
     let dst = out.get_mut(..len).ok_or(Error::EncodeBufferTooSmall)?;
     dst.copy_from_slice(&frame[..len]);
     Ok(len)
+}
+
+/// The sequence form a frame of `message` with sequence `seq` is sent in:
+/// long for Hello and for the first [`LONG_FRAMES_PER_EPOCH`] frames of an
+/// epoch, short otherwise.
+pub fn default_form(message: &Message, seq: u32) -> SeqForm {
+    if matches!(message, Message::Hello(_)) || (seq as u16) < LONG_FRAMES_PER_EPOCH {
+        SeqForm::Long
+    } else {
+        SeqForm::Short
+    }
 }
 
 /// One boat's sending side: its key, identity, epoch and frame counter.
@@ -201,18 +215,6 @@ impl Transmitter {
         Ok(())
     }
 
-    /// The sequence form the next frame of `message` uses: long for Hello
-    /// and for the first [`LONG_FRAMES_PER_EPOCH`] frames of an epoch.
-    pub fn form_for(&self, message: &Message) -> SeqForm {
-        if matches!(message, Message::Hello(_))
-            || self.next_counter < u32::from(LONG_FRAMES_PER_EPOCH)
-        {
-            SeqForm::Long
-        } else {
-            SeqForm::Short
-        }
-    }
-
     /// Seals `message` into `out` and advances the counter; returns the
     /// frame length. On error nothing advances.
     pub fn seal(&mut self, message: &Message, out: &mut [u8]) -> Result<usize, Error> {
@@ -222,7 +224,7 @@ impl Transmitter {
             fleet: self.fleet,
             sender: self.sender,
             seq,
-            form: self.form_for(message),
+            form: default_form(message, seq),
         };
         let len = seal(&self.key, &header, message, out)?;
         self.next_counter += 1;

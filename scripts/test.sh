@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# The one test command: installs what the checks need on a fresh Debian
+# machine with rustup, then runs every check. CI (.ci/run) calls exactly this.
+#
+#   scripts/test.sh            everything
+#   FUZZ_SECONDS=600 scripts/test.sh    a longer fuzz pass (default 60 s)
+#
+# Reuses $CARGO_TARGET_DIR if set (CI keeps one outside the clone).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "toolchain and tools"
+if ! command -v rustup >/dev/null 2>&1; then
+    echo "scripts/test.sh: rustup is required (https://rustup.rs); it is not on PATH" >&2
+    exit 1
+fi
+rustup component add rustfmt clippy
+rustup target add thumbv7em-none-eabihf
+cargo install cargo-fuzz --version 0.13.2 --locked
+
+step "format"
+cargo fmt --all --check
+(cd protocol/fuzz && cargo fmt --check)
+
+step "clippy"
+cargo clippy --workspace --all-targets --locked -- -D warnings
+
+step "tests"
+cargo test --workspace --locked
+
+step "no_std builds (thumbv7em-none-eabihf, no allocator)"
+cargo build --locked -p protocol --target thumbv7em-none-eabihf
+cargo build --locked -p onboard --no-default-features --target thumbv7em-none-eabihf
+
+step "fuzz: decode_frame for ${FUZZ_SECONDS:-60} s"
+fuzz_target_dir="${CARGO_TARGET_DIR:-$PWD/target}/fuzz"
+corpus="$fuzz_target_dir/corpus/decode_frame"
+(
+    cd protocol/fuzz
+    cargo run --quiet --locked --target-dir "$fuzz_target_dir" --bin seed_corpus -- "$corpus"
+    log="$fuzz_target_dir/decode_frame.log"
+    if ! cargo fuzz run --sanitizer none -O --target-dir "$fuzz_target_dir" decode_frame "$corpus" -- \
+        -max_total_time="${FUZZ_SECONDS:-60}" -max_len=64 -print_final_stats=1 >"$log" 2>&1; then
+        tail -n 60 "$log"
+        echo "fuzz: decode_frame found a crash (artifact under protocol/fuzz/artifacts)" >&2
+        exit 1
+    fi
+    grep -E '^(Done|stat::number_of_executed_units|stat::average_exec_per_sec)' "$log"
+)
+
+step "all checks passed"
