@@ -1,8 +1,16 @@
-//! The boat's agent. This slice is only the crate skeleton: the
-//! no-alloc core (world, fleet view, policy) lands here next; the `std`
-//! feature adds the `onboard` binary and its tools.
+//! The boat's agent. The core (everything without the `std` feature) is
+//! `no_std` and allocation-free with fixed capacities ([`capacity`]): the
+//! lake world shared with the simulator and the trainer ([`world`]) and the
+//! non-learned policies ([`baseline`]). The `std` feature adds the
+//! `onboard` binary and its tools.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
+
+pub mod baseline;
+pub mod capacity;
+#[cfg(feature = "std")]
+pub mod map_file;
+pub mod world;
 
 /// The wire format the boat speaks, re-exported so tools and the simulator
 /// use the same types as the boat.

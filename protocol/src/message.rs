@@ -23,10 +23,25 @@ pub const HISTORY_LEN: usize = 8;
 pub const DIGEST_CELLS: usize = 16;
 
 /// A grid cell, `row` 0 is north. One byte each: maps up to 255×255.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct Cell {
     pub row: u8,
     pub col: u8,
+}
+
+impl Cell {
+    pub const fn new(row: u8, col: u8) -> Self {
+        Cell { row, col }
+    }
+
+    /// The cell reached by `m`, `None` if it would leave the 0..=255 range
+    /// (the map decides whether it is inside the grid).
+    pub fn moved(self, m: Move) -> Option<Cell> {
+        let (dr, dc) = m.delta();
+        let row = u8::try_from(i32::from(self.row) + dr).ok()?;
+        let col = u8::try_from(i32::from(self.col) + dc).ok()?;
+        Some(Cell { row, col })
+    }
 }
 
 /// One move of a boat: the 8 headings in the model's action order
@@ -62,6 +77,49 @@ impl Move {
         Move::NW,
         Move::Stay,
     ];
+
+    /// The eight moves a boat can be commanded, in action order (the index
+    /// of a move here is the policy network's output index).
+    pub const ACTIONS: [Move; 8] = [
+        Move::N,
+        Move::NE,
+        Move::E,
+        Move::SE,
+        Move::S,
+        Move::SW,
+        Move::W,
+        Move::NW,
+    ];
+
+    /// The action order as written into model metadata.
+    pub const ACTION_ORDER: &'static str = "N,NE,E,SE,S,SW,W,NW";
+
+    /// (row, col) displacement; row 0 is north.
+    pub const fn delta(self) -> (i32, i32) {
+        match self {
+            Move::N => (-1, 0),
+            Move::NE => (-1, 1),
+            Move::E => (0, 1),
+            Move::SE => (1, 1),
+            Move::S => (1, 0),
+            Move::SW => (1, -1),
+            Move::W => (0, -1),
+            Move::NW => (-1, -1),
+            Move::Stay => (0, 0),
+        }
+    }
+
+    pub const fn is_diagonal(self) -> bool {
+        matches!(self, Move::NE | Move::SE | Move::SW | Move::NW)
+    }
+
+    /// The move from `from` to an adjacent-or-same `to`, `None` if they are
+    /// further apart.
+    pub fn between(from: Cell, to: Cell) -> Option<Move> {
+        let dr = i32::from(to.row) - i32::from(from.row);
+        let dc = i32::from(to.col) - i32::from(from.col);
+        Self::ALL.into_iter().find(|m| m.delta() == (dr, dc))
+    }
 
     /// The wire code (0..=8).
     pub const fn code(self) -> u8 {

@@ -603,3 +603,38 @@ mod serial_framing {
         }
     }
 }
+
+mod moves {
+    use super::*;
+
+    #[test]
+    fn actions_are_the_first_eight_codes_clockwise_from_north() {
+        for (i, m) in Move::ACTIONS.iter().enumerate() {
+            assert_eq!(usize::from(m.code()), i);
+        }
+        let names: Vec<String> = Move::ACTIONS.iter().map(|m| format!("{m:?}")).collect();
+        assert_eq!(names.join(","), Move::ACTION_ORDER);
+        // Clockwise: each delta is the previous one turned by 45 degrees.
+        let angle = |m: Move| {
+            let (dr, dc) = m.delta();
+            (f64::from(dc))
+                .atan2(f64::from(-dr))
+                .to_degrees()
+                .rem_euclid(360.0)
+        };
+        for (i, m) in Move::ACTIONS.iter().enumerate() {
+            assert!((angle(*m) - 45.0 * i as f64).abs() < 1e-9, "{m:?}");
+            assert_eq!(m.is_diagonal(), i % 2 == 1);
+        }
+    }
+
+    #[test]
+    fn between_inverts_moved() {
+        let c = Cell::new(5, 5);
+        for m in Move::ALL {
+            assert_eq!(Move::between(c, c.moved(m).unwrap()), Some(m));
+        }
+        assert_eq!(Move::between(c, Cell::new(7, 5)), None);
+        assert_eq!(Cell::new(0, 3).moved(Move::N), None);
+    }
+}
