@@ -1,0 +1,233 @@
+//! Many environments stepped at once, with observations written into one
+//! contiguous buffer: the form the trainer's binding uses.
+//!
+//! Layout: moves are `[batch, agents]` action indices (0..8, the model's
+//! action order); rewards `[batch, agents]`; observations `[batch, C, H, W]`
+//! for the shared view or `[batch, agents, C, H, W]` for the per-boat (ego)
+//! views of IDQL. An environment that finishes its mission is reset at
+//! once with the next episode seed (`episode_seed(seed, k)`, k counting
+//! episodes in the order they start), and the observation written for it
+//! is the new episode's first one; `dones` tells which.
+
+use std::sync::Arc;
+
+use onboard::world::Map;
+use onboard::world::observation::View;
+use protocol::Move;
+
+use crate::env::{ConfigError, Env, EnvConfig, StepOutcome, episode_seed};
+
+/// Which observations the batch writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BatchView {
+    /// One shared image per environment.
+    Shared,
+    /// One ego image per boat per environment.
+    PerBoat,
+}
+
+/// Why a batched call was refused.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum BatchError {
+    /// A buffer has the wrong length.
+    Length {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// An action index outside 0..8.
+    Action { index: usize, value: i64 },
+}
+
+impl std::fmt::Display for BatchError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BatchError::Length {
+                what,
+                expected,
+                got,
+            } => write!(f, "{what}: expected {expected} values, got {got}"),
+            BatchError::Action { index, value } => {
+                write!(f, "action {value} at position {index} is not in 0..8")
+            }
+        }
+    }
+}
+
+impl std::error::Error for BatchError {}
+
+/// `batch` environments on one map.
+#[derive(Debug, Clone)]
+pub struct BatchEnv {
+    envs: Vec<Env>,
+    seed: u64,
+    episodes_started: u64,
+    view: BatchView,
+    /// Episode rewards so far, per environment (sum over boats).
+    running_return: Vec<f32>,
+}
+
+/// Per-environment summary of an episode that just ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Finished {
+    pub env: usize,
+    pub total_reward: f32,
+}
+
+fn check(what: &'static str, expected: usize, got: usize) -> Result<(), BatchError> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(BatchError::Length {
+            what,
+            expected,
+            got,
+        })
+    }
+}
+
+impl BatchEnv {
+    pub fn new(
+        map: Arc<Map>,
+        cfg: EnvConfig,
+        batch: usize,
+        seed: u64,
+        view: BatchView,
+    ) -> Result<BatchEnv, ConfigError> {
+        let mut envs = Vec::with_capacity(batch);
+        for k in 0..batch {
+            envs.push(Env::new(
+                map.clone(),
+                cfg.clone(),
+                episode_seed(seed, k as u64),
+            )?);
+        }
+        Ok(BatchEnv {
+            envs,
+            seed,
+            episodes_started: batch as u64,
+            view,
+            running_return: vec![0.0; batch],
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    pub fn agents(&self) -> usize {
+        self.envs.first().map_or(0, |e| e.config().agents)
+    }
+
+    pub fn envs(&self) -> &[Env] {
+        &self.envs
+    }
+
+    /// Values of one environment's observation.
+    pub fn observation_stride(&self) -> usize {
+        let one = self.envs.first().map_or(0, Env::observation_len);
+        match self.view {
+            BatchView::Shared => one,
+            BatchView::PerBoat => one * self.agents(),
+        }
+    }
+
+    /// Writes every environment's current observation.
+    pub fn observe(&self, out: &mut [f32]) -> Result<(), BatchError> {
+        let stride = self.observation_stride();
+        check("observations", stride * self.len(), out.len())?;
+        for (env, chunk) in self.envs.iter().zip(out.chunks_mut(stride)) {
+            write_views(env, self.view, chunk);
+        }
+        Ok(())
+    }
+
+    /// Starts every environment on a fresh episode.
+    pub fn reset(&mut self) {
+        for k in 0..self.envs.len() {
+            self.restart(k);
+        }
+    }
+
+    fn restart(&mut self, k: usize) {
+        let seed = episode_seed(self.seed, self.episodes_started);
+        self.episodes_started += 1;
+        self.envs[k].reset(seed);
+        self.running_return[k] = 0.0;
+    }
+
+    /// Steps every environment with its row of `actions`; writes rewards,
+    /// done flags and the next observations; resets finished ones.
+    /// Returns the environments whose episode ended, with their return.
+    pub fn step(
+        &mut self,
+        actions: &[i64],
+        rewards: &mut [f32],
+        dones: &mut [bool],
+        observations: &mut [f32],
+    ) -> Result<Vec<Finished>, BatchError> {
+        let n = self.agents();
+        let b = self.len();
+        check("actions", b * n, actions.len())?;
+        check("rewards", b * n, rewards.len())?;
+        check("dones", b, dones.len())?;
+        check(
+            "observations",
+            self.observation_stride() * b,
+            observations.len(),
+        )?;
+        if let Some((index, &value)) = actions
+            .iter()
+            .enumerate()
+            .find(|(_, a)| !(0..8).contains(*a))
+        {
+            return Err(BatchError::Action { index, value });
+        }
+        let stride = self.observation_stride();
+        let mut finished = Vec::new();
+        let mut moves = vec![Move::Stay; n];
+        for k in 0..b {
+            for (m, &a) in moves.iter_mut().zip(&actions[k * n..(k + 1) * n]) {
+                *m = Move::ACTIONS[a as usize];
+            }
+            let outcome: StepOutcome =
+                self.envs[k].step(&moves).map_err(|_| BatchError::Length {
+                    what: "moves",
+                    expected: n,
+                    got: moves.len(),
+                })?;
+            rewards[k * n..(k + 1) * n].copy_from_slice(&outcome.rewards[..n]);
+            self.running_return[k] += outcome.rewards[..n].iter().sum::<f32>();
+            dones[k] = outcome.done;
+            if outcome.done {
+                finished.push(Finished {
+                    env: k,
+                    total_reward: self.running_return[k],
+                });
+                self.restart(k);
+            }
+            write_views(
+                &self.envs[k],
+                self.view,
+                &mut observations[k * stride..(k + 1) * stride],
+            );
+        }
+        Ok(finished)
+    }
+}
+
+fn write_views(env: &Env, view: BatchView, out: &mut [f32]) {
+    match view {
+        BatchView::Shared => env.observe(View::Shared, out),
+        BatchView::PerBoat => {
+            let one = env.observation_len();
+            for (i, chunk) in out.chunks_mut(one).enumerate() {
+                env.observe(View::Ego(i), chunk);
+            }
+        }
+    }
+}

@@ -1,0 +1,524 @@
+//! The centralised environment: the lake's ground truth, as the seed
+//! paper's simulator, with every random draw seeded.
+//!
+//! One step (`docs/environment.md` has the full rule list):
+//! 1. every live boat's commanded move fails with probability `p` into a
+//!    uniformly drawn one of the 8 moves (both draws are made for every
+//!    live boat every step, so the random stream does not depend on the
+//!    policy: all policies see the same failures for the same seed);
+//! 2. a move onto land or off the grid is illegal: the boat stays, −5;
+//! 3. collisions, resolved until no new one appears: two boats with the
+//!    same target (both stay, −5 each), two boats swapping cells (both stay,
+//!    −5 each), a boat moving into the cell of a boat that stays (the mover
+//!    stays, −5);
+//! 4. a boat that travelled earns eq. (6) at its new cell (state before
+//!    this step's visits), −0.1 more for a diagonal; a boat that stays by
+//!    command earns 0; a dead boat earns 0;
+//! 5. every live boat samples its cell (idleness 0, importance −20 %);
+//! 6. batteries: each step costs a live boat one move; at zero it is dead
+//!    for good and an obstacle.
+
+use std::fmt;
+use std::sync::Arc;
+
+use onboard::capacity::MAX_BOATS;
+use onboard::world::observation::{View, observation_len, write_observation};
+use onboard::world::reward::{COLLISION_PENALTY, ILLEGAL_MOVE_PENALTY, travel_reward};
+use onboard::world::{BoatMark, Map, VisitState};
+use protocol::{Cell, Move};
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+/// The paper's probability that a move fails into a random one.
+pub const DEFAULT_FAILURE_PROBABILITY: f64 = 0.05;
+/// The paper's mission length (and max idleness W).
+pub const DEFAULT_MISSION_STEPS: u32 = 30;
+/// Moves a full battery lasts (paper: 30 cells, about 4 h at full speed).
+pub const DEFAULT_FULL_BATTERY_MOVES: u32 = 30;
+/// Lowest initial charge when batteries are on (paper: 70 %).
+pub const MIN_INITIAL_CHARGE: f64 = 0.7;
+
+/// Where boats start.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Deploy {
+    /// Distinct deploy cells of the map, drawn by the episode seed.
+    Random,
+    /// These cells, boat `i` at `cells[i]`.
+    Fixed(Vec<Cell>),
+}
+
+/// How initial charges are chosen when batteries are on.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Charges {
+    /// A permutation, drawn by the episode seed, of `n` evenly spaced levels
+    /// from 100 % down to 70 % (paper: 100/85/70 % for three boats).
+    Spread,
+    /// These fractions of a full battery, boat `i` gets `levels[i]`.
+    Fixed(Vec<f64>),
+}
+
+/// Everything `reset` needs besides the seed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvConfig {
+    pub agents: usize,
+    pub deploy: Deploy,
+    pub batteries: bool,
+    pub charges: Charges,
+    pub failure_probability: f64,
+    /// Steps per mission; also max W.
+    pub mission_steps: u32,
+    pub full_battery_moves: u32,
+}
+
+impl EnvConfig {
+    /// The paper's settings for `agents` boats, batteries off.
+    pub fn paper(agents: usize) -> Self {
+        EnvConfig {
+            agents,
+            deploy: Deploy::Random,
+            batteries: false,
+            charges: Charges::Spread,
+            failure_probability: DEFAULT_FAILURE_PROBABILITY,
+            mission_steps: DEFAULT_MISSION_STEPS,
+            full_battery_moves: DEFAULT_FULL_BATTERY_MOVES,
+        }
+    }
+}
+
+/// A configuration that cannot run on the map.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ConfigError {
+    Agents {
+        agents: usize,
+        deploy_cells: usize,
+    },
+    FixedDeploy(String),
+    FailureProbability(f64),
+    MissionSteps,
+    Charges(String),
+    /// `step` got another number of moves than there are boats.
+    ActionCount {
+        expected: usize,
+        got: usize,
+    },
+    /// `step` was called after the mission's last step.
+    MissionOver,
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConfigError::Agents {
+                agents,
+                deploy_cells,
+            } => write!(
+                f,
+                "{agents} boats: need 1..={MAX_BOATS} and at most the map's {deploy_cells} deploy cells"
+            ),
+            ConfigError::FixedDeploy(why) => write!(f, "fixed deploy cells: {why}"),
+            ConfigError::FailureProbability(p) => {
+                write!(f, "failure probability {p} is not in [0, 1]")
+            }
+            ConfigError::MissionSteps => f.write_str("a mission needs at least one step"),
+            ConfigError::Charges(why) => write!(f, "initial charges: {why}"),
+            ConfigError::ActionCount { expected, got } => {
+                write!(f, "step needs {expected} moves, got {got}")
+            }
+            ConfigError::MissionOver => f.write_str("the mission is over: reset before stepping"),
+        }
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+/// The kinds of collision of the rules.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum CollisionKind {
+    SameTarget,
+    Swap,
+    IntoStayer,
+}
+
+/// What happened to one boat in one step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct BoatEvents {
+    /// The commanded move failed into a random one.
+    pub failed: bool,
+    /// The executed move would have left the lake.
+    pub illegal: bool,
+    pub collision: Option<CollisionKind>,
+    /// The battery ended this step.
+    pub died: bool,
+}
+
+/// The result of one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    pub rewards: [f32; MAX_BOATS],
+    pub events: [BoatEvents; MAX_BOATS],
+    /// The move each boat executed (after failures; `Stay` when it did not
+    /// travel: dead, illegal, collided or commanded to stay).
+    pub travelled: [Move; MAX_BOATS],
+    pub done: bool,
+}
+
+/// One boat of the ground truth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Boat {
+    pub cell: Cell,
+    /// Moves left; `None` when batteries are off.
+    pub battery: Option<u32>,
+    pub dead: bool,
+}
+
+/// The seed of episode `k` of a run seeded `base` (SplitMix64 of both), so
+/// episodes are independent yet reproducible one by one.
+pub fn episode_seed(base: u64, k: u64) -> u64 {
+    let mut z = base ^ k.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The environment: map, boats, visit state, step counter and RNG.
+#[derive(Clone)]
+pub struct Env {
+    map: Arc<Map>,
+    cfg: EnvConfig,
+    rng: Pcg64Mcg,
+    t: u32,
+    boats: Vec<Boat>,
+    visits: VisitState,
+}
+
+impl fmt::Debug for Env {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Env")
+            .field("t", &self.t)
+            .field("boats", &self.boats)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Env {
+    /// An environment on `map`, reset with `seed`.
+    pub fn new(map: Arc<Map>, cfg: EnvConfig, seed: u64) -> Result<Env, ConfigError> {
+        validate(&map, &cfg)?;
+        let mut env = Env {
+            visits: VisitState::new(cfg.mission_steps),
+            map,
+            cfg,
+            rng: Pcg64Mcg::seed_from_u64(seed),
+            t: 0,
+            boats: Vec::new(),
+        };
+        env.reset(seed);
+        Ok(env)
+    }
+
+    /// Starts a new mission: boats on their deploy cells (which they sample
+    /// at t = 0, without reward), charges drawn, nothing else visited.
+    pub fn reset(&mut self, seed: u64) {
+        self.rng = Pcg64Mcg::seed_from_u64(seed);
+        self.t = 0;
+        self.visits.clear();
+        let n = self.cfg.agents;
+        let cells: Vec<Cell> = match &self.cfg.deploy {
+            Deploy::Fixed(cells) => cells.clone(),
+            Deploy::Random => {
+                let mut pool = self.map.deploy_cells().to_vec();
+                shuffle(&mut self.rng, &mut pool);
+                pool.truncate(n);
+                pool
+            }
+        };
+        let levels: Vec<f64> = match &self.cfg.charges {
+            Charges::Fixed(levels) => levels.clone(),
+            Charges::Spread => {
+                let mut levels: Vec<f64> = (0..n)
+                    .map(|i| {
+                        if n == 1 {
+                            1.0
+                        } else {
+                            1.0 - (1.0 - MIN_INITIAL_CHARGE) * i as f64 / (n - 1) as f64
+                        }
+                    })
+                    .collect();
+                shuffle(&mut self.rng, &mut levels);
+                levels
+            }
+        };
+        let full = self.cfg.full_battery_moves;
+        self.boats = cells
+            .iter()
+            .zip(levels)
+            .map(|(&cell, level)| Boat {
+                cell,
+                battery: self
+                    .cfg
+                    .batteries
+                    .then(|| (level * f64::from(full) + 1e-9).floor() as u32),
+                dead: false,
+            })
+            .collect();
+        for b in &self.boats {
+            if let Some(i) = self.map.index(b.cell) {
+                self.visits.visit(i, 0);
+            }
+        }
+    }
+
+    pub fn map(&self) -> &Map {
+        &self.map
+    }
+
+    pub fn shared_map(&self) -> &Arc<Map> {
+        &self.map
+    }
+
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+
+    /// Steps done in this mission.
+    pub fn t(&self) -> u32 {
+        self.t
+    }
+
+    pub fn done(&self) -> bool {
+        self.t >= self.cfg.mission_steps
+    }
+
+    pub fn boats(&self) -> &[Boat] {
+        &self.boats
+    }
+
+    pub fn visits(&self) -> &VisitState {
+        &self.visits
+    }
+
+    /// The boats as the observation paints them.
+    pub fn marks(&self) -> [BoatMark; MAX_BOATS] {
+        let mut marks = [BoatMark {
+            cell: Cell::new(0, 0),
+            dead: true,
+        }; MAX_BOATS];
+        for (m, b) in marks.iter_mut().zip(&self.boats) {
+            *m = BoatMark {
+                cell: b.cell,
+                dead: b.dead,
+            };
+        }
+        marks
+    }
+
+    /// Length of one observation image.
+    pub fn observation_len(&self) -> usize {
+        observation_len(&self.map)
+    }
+
+    /// Writes the current observation for `view` into `out`.
+    pub fn observe(&self, view: View, out: &mut [f32]) {
+        let marks = self.marks();
+        let written = write_observation(
+            &self.map,
+            &self.visits,
+            self.t,
+            &marks[..self.boats.len()],
+            view,
+            out,
+        );
+        debug_assert!(written.is_some(), "observation buffer of the wrong length");
+    }
+
+    /// Executes one joint move (one per boat, in boat order; `Stay` is
+    /// allowed, a dead boat's move is ignored).
+    pub fn step(&mut self, moves: &[Move]) -> Result<StepOutcome, ConfigError> {
+        let n = self.boats.len();
+        if moves.len() != n {
+            return Err(ConfigError::ActionCount {
+                expected: n,
+                got: moves.len(),
+            });
+        }
+        if self.done() {
+            return Err(ConfigError::MissionOver);
+        }
+        let t = self.t;
+        let mut out = StepOutcome {
+            rewards: [0.0; MAX_BOATS],
+            events: [BoatEvents::default(); MAX_BOATS],
+            travelled: [Move::Stay; MAX_BOATS],
+            done: false,
+        };
+        let mut executed = [Move::Stay; MAX_BOATS];
+        let mut target = [Cell::new(0, 0); MAX_BOATS];
+        let mut moving = [false; MAX_BOATS];
+        let mut penalised = [false; MAX_BOATS];
+
+        // 1–2: failures and legality.
+        for i in 0..n {
+            let boat = self.boats[i];
+            target[i] = boat.cell;
+            if boat.dead {
+                continue;
+            }
+            let fails = self.rng.random::<f64>() < self.cfg.failure_probability;
+            let random_move = Move::ACTIONS[self.rng.random_range(0..8u32) as usize];
+            executed[i] = if fails { random_move } else { moves[i] };
+            out.events[i].failed = fails;
+            if executed[i] == Move::Stay {
+                continue;
+            }
+            match self.map.target(boat.cell, executed[i]) {
+                Some(to) => {
+                    target[i] = to;
+                    moving[i] = true;
+                }
+                None => {
+                    out.events[i].illegal = true;
+                    out.rewards[i] = ILLEGAL_MOVE_PENALTY;
+                    penalised[i] = true;
+                }
+            }
+        }
+
+        // 3: collisions, until no new stayer appears.
+        loop {
+            let mut stops = [None::<CollisionKind>; MAX_BOATS];
+            for i in (0..n).filter(|&i| moving[i]) {
+                for j in (0..n).filter(|&j| j != i) {
+                    let b_i = self.boats[i].cell;
+                    let b_j = self.boats[j].cell;
+                    let kind = if moving[j] && target[j] == target[i] {
+                        Some(CollisionKind::SameTarget)
+                    } else if moving[j] && target[i] == b_j && target[j] == b_i {
+                        Some(CollisionKind::Swap)
+                    } else if !moving[j] && target[i] == b_j {
+                        Some(CollisionKind::IntoStayer)
+                    } else {
+                        None
+                    };
+                    if kind.is_some() && stops[i].is_none() {
+                        stops[i] = kind;
+                    }
+                }
+            }
+            if stops.iter().all(Option::is_none) {
+                break;
+            }
+            for i in 0..n {
+                if let Some(kind) = stops[i] {
+                    moving[i] = false;
+                    target[i] = self.boats[i].cell;
+                    out.events[i].collision = Some(kind);
+                    out.rewards[i] = COLLISION_PENALTY;
+                    penalised[i] = true;
+                }
+            }
+        }
+
+        // 4: rewards of travel, from the state before this step's visits.
+        for i in (0..n).filter(|&i| moving[i]) {
+            if let Some(index) = self.map.index(target[i]) {
+                out.rewards[i] = travel_reward(&self.map, &self.visits, index, t, executed[i]);
+            }
+            out.travelled[i] = executed[i];
+        }
+        debug_assert!((0..n).all(|i| !(moving[i] && penalised[i])));
+
+        // 5–6: move, sample, spend battery.
+        let now = t + 1;
+        for (i, (boat, &to)) in self.boats.iter_mut().zip(&target).enumerate() {
+            if boat.dead {
+                continue;
+            }
+            boat.cell = to;
+            if let Some(index) = self.map.index(boat.cell) {
+                self.visits.visit(index, now);
+            }
+            if let Some(moves_left) = boat.battery.as_mut() {
+                *moves_left = moves_left.saturating_sub(1);
+                if *moves_left == 0 {
+                    boat.dead = true;
+                    out.events[i].died = true;
+                }
+            }
+        }
+        self.t = now;
+        out.done = self.done();
+        Ok(out)
+    }
+}
+
+/// Fisher–Yates with the environment's RNG (so the order is part of the
+/// seeded stream, independent of any library's shuffle algorithm).
+fn shuffle<T>(rng: &mut Pcg64Mcg, items: &mut [T]) {
+    for i in (1..items.len()).rev() {
+        let j = rng.random_range(0..=i as u32) as usize;
+        items.swap(i, j);
+    }
+}
+
+fn validate(map: &Map, cfg: &EnvConfig) -> Result<(), ConfigError> {
+    let deploy_cells = map.deploy_cells().len();
+    if cfg.agents == 0 || cfg.agents > MAX_BOATS {
+        return Err(ConfigError::Agents {
+            agents: cfg.agents,
+            deploy_cells,
+        });
+    }
+    match &cfg.deploy {
+        Deploy::Random if cfg.agents > deploy_cells => {
+            return Err(ConfigError::Agents {
+                agents: cfg.agents,
+                deploy_cells,
+            });
+        }
+        Deploy::Random => {}
+        Deploy::Fixed(cells) => {
+            if cells.len() != cfg.agents {
+                return Err(ConfigError::FixedDeploy(format!(
+                    "{} cells for {} boats",
+                    cells.len(),
+                    cfg.agents
+                )));
+            }
+            for (k, c) in cells.iter().enumerate() {
+                if !map.is_water(*c) {
+                    return Err(ConfigError::FixedDeploy(format!(
+                        "({}, {}) is not a water cell",
+                        c.row, c.col
+                    )));
+                }
+                if cells[..k].contains(c) {
+                    return Err(ConfigError::FixedDeploy(format!(
+                        "({}, {}) is used twice",
+                        c.row, c.col
+                    )));
+                }
+            }
+        }
+    }
+    if !(0.0..=1.0).contains(&cfg.failure_probability) {
+        return Err(ConfigError::FailureProbability(cfg.failure_probability));
+    }
+    if cfg.mission_steps == 0 {
+        return Err(ConfigError::MissionSteps);
+    }
+    if let Charges::Fixed(levels) = &cfg.charges {
+        if levels.len() != cfg.agents {
+            return Err(ConfigError::Charges(format!(
+                "{} levels for {} boats",
+                levels.len(),
+                cfg.agents
+            )));
+        }
+        if let Some(l) = levels.iter().find(|l| !(0.0..=1.0).contains(*l)) {
+            return Err(ConfigError::Charges(format!("{l} is not in [0, 1]")));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,11 @@
+//! The host-side simulator everything is checked against: the lake's ground
+//! truth ([`env`]), its batched form for the trainer ([`batch`]), the
+//! baselines ([`policy`]), evaluation in the paper's Table-3 form
+//! ([`eval`]), pictures ([`plot`]) and the throughput benchmark ([`bench`]).
+
+pub mod batch;
+pub mod bench;
+pub mod env;
+pub mod eval;
+pub mod plot;
+pub mod policy;

@@ -1,0 +1,103 @@
+//! The `firmware_sim` command line, run as a real process.
+
+use std::process::Command;
+
+fn sim(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_firmware_sim"))
+        .args(args)
+        .output()
+        .expect("firmware_sim runs")
+}
+
+#[test]
+fn evaluate_json_is_one_object_with_the_table_3_fields() {
+    let out = sim(&[
+        "evaluate",
+        "--agents",
+        "2",
+        "--policy",
+        "lawnmower",
+        "--episodes",
+        "5",
+        "--seed",
+        "3",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "r_max",
+        "r_mean",
+        "r_std",
+        "mu_min",
+        "mu_mean",
+        "collisions_per_episode",
+        "illegal_per_episode",
+        "failures_per_episode",
+    ] {
+        assert!(v[key].is_number(), "{key} missing");
+    }
+    assert_eq!(v["episodes"], 5);
+    assert_eq!(v["agents"], 2);
+    assert!(v["r_max"].as_f64().unwrap() >= v["r_mean"].as_f64().unwrap());
+    // Same seed, same numbers.
+    let again = sim(&[
+        "evaluate",
+        "--agents",
+        "2",
+        "--policy",
+        "lawnmower",
+        "--episodes",
+        "5",
+        "--seed",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(out.stdout, again.stdout);
+}
+
+#[test]
+fn evaluate_plot_writes_the_two_maps_of_the_best_episode() {
+    let dir = std::env::temp_dir().join(format!("lakepatrol-plot-{}", std::process::id()));
+    let out = sim(&[
+        "evaluate",
+        "--agents",
+        "3",
+        "--policy",
+        "greedy",
+        "--episodes",
+        "3",
+        "--plot",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for name in ["idleness.svg", "visits.svg"] {
+        let svg = std::fs::read_to_string(dir.join(name)).unwrap();
+        assert!(svg.starts_with("<svg"));
+        // 140 cells drawn, and three trajectories.
+        assert!(svg.matches("<rect").count() >= 280);
+        assert_eq!(svg.matches("<polyline").count(), 3, "{name}");
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn bad_input_is_one_line_and_exit_2() {
+    let out = sim(&["evaluate", "--policy", "clever"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown --policy \"clever\""));
+    let out = sim(&["evaluate", "--policy", "greedy", "--agents", "9"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("9 boats"));
+    let out = sim(&["evaluate", "--policy", "greedy", "--map", "no_such_lake"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no_such_lake"));
+}
