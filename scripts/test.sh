@@ -5,11 +5,26 @@
 #   scripts/test.sh            everything
 #   FUZZ_SECONDS=600 scripts/test.sh    a longer fuzz pass (default 60 s)
 #
-# Reuses $CARGO_TARGET_DIR if set (CI keeps one outside the clone).
+# Reuses $CARGO_TARGET_DIR and $LAKEPATROL_VENV if set (CI keeps both
+# outside the clone); everything is (re)installed into them each run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
+
+# Debian packages the checks need, installed only if missing.
+apt_packages=(python3 python3-venv python3-pip)
+missing=()
+for p in "${apt_packages[@]}"; do
+    dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
+done
+if ((${#missing[@]})) && ! python3 -m venv --help >/dev/null 2>&1; then
+    step "apt: ${missing[*]}"
+    sudo_cmd=""
+    [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
+    $sudo_cmd apt-get update -qq
+    $sudo_cmd apt-get install -y -qq "${missing[@]}"
+fi
 
 step "toolchain and tools"
 if ! command -v rustup >/dev/null 2>&1; then
@@ -33,6 +48,15 @@ cargo test --workspace --locked
 step "no_std builds (thumbv7em-none-eabihf, no allocator)"
 cargo build --locked -p protocol --target thumbv7em-none-eabihf
 cargo build --locked -p onboard --no-default-features --target thumbv7em-none-eabihf
+
+step "trainer: Python venv, binding, tests"
+venv="${LAKEPATROL_VENV:-$PWD/.venv}"
+[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+"$venv/bin/python" -m pip install -q --upgrade pip
+"$venv/bin/python" -m pip install -q -r trainer_export/requirements.txt
+(cd trainer_export && VIRTUAL_ENV="$venv" PATH="$venv/bin:$PATH" maturin develop --release --locked -q)
+LAKEPATROL_FIRMWARE_SIM="${CARGO_TARGET_DIR:-$PWD/target}/debug/firmware_sim" \
+    "$venv/bin/python" -m pytest -q trainer_export/tests
 
 step "fuzz: decode_frame for ${FUZZ_SECONDS:-60} s"
 fuzz_target_dir="${CARGO_TARGET_DIR:-$PWD/target}/fuzz"

@@ -13,6 +13,7 @@ use std::sync::Arc;
 
 use onboard::world::Map;
 use onboard::world::observation::View;
+use onboard::world::reward::mean_weighted_idleness;
 use protocol::Move;
 
 use crate::env::{ConfigError, Env, EnvConfig, StepOutcome, episode_seed};
@@ -63,15 +64,27 @@ pub struct BatchEnv {
     seed: u64,
     episodes_started: u64,
     view: BatchView,
-    /// Episode rewards so far, per environment (sum over boats).
-    running_return: Vec<f32>,
+    /// Episode rewards, collisions and illegal moves so far, per environment.
+    running: Vec<Running>,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Running {
+    reward: f32,
+    collisions: u32,
+    illegal: u32,
 }
 
 /// Per-environment summary of an episode that just ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Finished {
     pub env: usize,
+    /// R (eq. 7) of the episode.
     pub total_reward: f32,
+    /// μ (eq. 8) at its end.
+    pub mu: f32,
+    pub collisions: u32,
+    pub illegal: u32,
 }
 
 fn check(what: &'static str, expected: usize, got: usize) -> Result<(), BatchError> {
@@ -107,7 +120,7 @@ impl BatchEnv {
             seed,
             episodes_started: batch as u64,
             view,
-            running_return: vec![0.0; batch],
+            running: vec![Running::default(); batch],
         })
     }
 
@@ -157,7 +170,7 @@ impl BatchEnv {
         let seed = episode_seed(self.seed, self.episodes_started);
         self.episodes_started += 1;
         self.envs[k].reset(seed);
-        self.running_return[k] = 0.0;
+        self.running[k] = Running::default();
     }
 
     /// Steps every environment with its row of `actions`; writes rewards,
@@ -201,12 +214,21 @@ impl BatchEnv {
                     got: moves.len(),
                 })?;
             rewards[k * n..(k + 1) * n].copy_from_slice(&outcome.rewards[..n]);
-            self.running_return[k] += outcome.rewards[..n].iter().sum::<f32>();
+            let run = &mut self.running[k];
+            run.reward += outcome.rewards[..n].iter().sum::<f32>();
+            for e in &outcome.events[..n] {
+                run.collisions += u32::from(e.collision.is_some());
+                run.illegal += u32::from(e.illegal);
+            }
             dones[k] = outcome.done;
             if outcome.done {
+                let env = &self.envs[k];
                 finished.push(Finished {
                     env: k,
-                    total_reward: self.running_return[k],
+                    total_reward: run.reward,
+                    mu: mean_weighted_idleness(env.map(), env.visits(), env.t()),
+                    collisions: run.collisions,
+                    illegal: run.illegal,
                 });
                 self.restart(k);
             }

@@ -31,6 +31,27 @@ enum Command {
     Evaluate(EvaluateArgs),
     /// Environment throughput (no neural network), agent-steps per second.
     Bench(BenchArgs),
+    /// Write the observations of one scripted episode (a cross-check for
+    /// other front ends of the environment, e.g. the trainer's binding).
+    Rollout(RolloutArgs),
+}
+
+#[derive(Args)]
+struct RolloutArgs {
+    #[command(flatten)]
+    world: WorldArgs,
+    /// The episode runs from `episode_seed(seed, 0)`, as environment 0 of a
+    /// batch seeded `seed`.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Shared image, or the ego image of each boat ("per_boat").
+    #[arg(long, default_value = "shared")]
+    view: String,
+    /// Output file: the observations after reset and after every step, f32
+    /// little-endian, concatenated. Boat i's move at step k is action
+    /// (3k + 5i) mod 8.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -162,11 +183,51 @@ fn run_bench(args: BenchArgs) -> Result<(), String> {
     Ok(())
 }
 
+fn rollout(args: RolloutArgs) -> Result<(), String> {
+    use firmware_sim::env::{Env, episode_seed};
+    use onboard::world::observation::View;
+    let (map, _, cfg) = load(&args.world)?;
+    let per_boat = match args.view.as_str() {
+        "shared" => false,
+        "per_boat" => true,
+        other => return Err(format!("--view {other:?}: expected shared or per_boat")),
+    };
+    let n = cfg.agents;
+    let mut env = Env::new(map, cfg, episode_seed(args.seed, 0)).map_err(|e| e.to_string())?;
+    let one = env.observation_len();
+    let mut bytes = Vec::new();
+    let mut obs = vec![0.0f32; one];
+    let mut record = |env: &Env, bytes: &mut Vec<u8>| {
+        let views: Vec<View> = if per_boat {
+            (0..n).map(View::Ego).collect()
+        } else {
+            vec![View::Shared]
+        };
+        for v in views {
+            env.observe(v, &mut obs);
+            bytes.extend(obs.iter().flat_map(|x| x.to_le_bytes()));
+        }
+    };
+    record(&env, &mut bytes);
+    let mut k = 0usize;
+    while !env.done() {
+        let moves: Vec<protocol::Move> = (0..n)
+            .map(|i| protocol::Move::ACTIONS[(3 * k + 5 * i) % 8])
+            .collect();
+        env.step(&moves).map_err(|e| e.to_string())?;
+        record(&env, &mut bytes);
+        k += 1;
+    }
+    std::fs::write(&args.out, bytes)
+        .map_err(|e| format!("cannot write {}: {e}", args.out.display()))
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Evaluate(args) => evaluate(args),
         Command::Bench(args) => run_bench(args),
+        Command::Rollout(args) => rollout(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

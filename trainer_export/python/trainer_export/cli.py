@@ -1,0 +1,90 @@
+"""``python -m trainer_export train|export|evaluate``.
+
+``train`` takes every field of :class:`TrainConfig` as a flag
+(``--batch-size 64``, ``--no-batteries``…) and, with ``--export DIR``, writes
+the ONNX model and its golden vectors when done. ``export`` re-exports the
+best network of a finished run. ``evaluate`` prints a run's Table-3 row.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+import torch
+
+from .evaluate import evaluate
+from .export import export_policy
+from .train import TrainConfig, make_net, train
+from . import _env
+
+
+def _add_config_flags(p: argparse.ArgumentParser) -> None:
+    for f in dataclasses.fields(TrainConfig):
+        flag = "--" + f.name.replace("_", "-")
+        if f.type in ("bool", bool):
+            p.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default)
+        elif f.default is dataclasses.MISSING:
+            p.add_argument(flag, required=True, type=str)
+        else:
+            kind = type(f.default)
+            p.add_argument(flag, type=kind, default=f.default, help=f"default {f.default}")
+
+
+def _config(ns: argparse.Namespace) -> TrainConfig:
+    return TrainConfig(**{f.name: getattr(ns, f.name) for f in dataclasses.fields(TrainConfig)})
+
+
+def _load_run(run_dir: str) -> tuple[TrainConfig, torch.nn.Module, dict]:
+    run = Path(run_dir)
+    cfg = TrainConfig(**json.loads((run / "config.json").read_text()))
+    info = _env.map_info(cfg.map_dir)
+    net = make_net(cfg, (3, info["rows"], info["cols"]))
+    net.load_state_dict(torch.load(run / "best.pt", weights_only=True))
+    summary = json.loads((run / "summary.json").read_text())
+    return cfg, net, summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m trainer_export", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    t = sub.add_parser("train", help="train one policy")
+    _add_config_flags(t)
+    t.add_argument("--export", help="write NAME.onnx and NAME.golden into this folder when done")
+    t.add_argument("--name", help="file name of the exported model (default: the run folder's name)")
+    e = sub.add_parser("export", help="export the best network of a finished run")
+    e.add_argument("--run-dir", required=True)
+    e.add_argument("--out", required=True)
+    e.add_argument("--name", required=True)
+    v = sub.add_parser("evaluate", help="100 greedy episodes of a finished run, Table-3 row as JSON")
+    v.add_argument("--run-dir", required=True)
+    v.add_argument("--episodes", type=int, default=100)
+    v.add_argument("--seed", type=int, default=0)
+    ns = parser.parse_args(argv)
+    try:
+        if ns.command == "train":
+            cfg = _config(ns)
+            result = train(cfg)
+            print(json.dumps(result.summary))
+            if ns.export:
+                name = ns.name or Path(cfg.run_dir).name
+                paths = export_policy(result.net, ns.export, name, cfg.map_dir, cfg.agents, result.summary,
+                                      batteries=cfg.batteries, mission_steps=cfg.mission_steps, seed=cfg.seed)
+                print("wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)
+        elif ns.command == "export":
+            cfg, net, summary = _load_run(ns.run_dir)
+            paths = export_policy(net, ns.out, ns.name, cfg.map_dir, cfg.agents, summary,
+                                  batteries=cfg.batteries, mission_steps=cfg.mission_steps, seed=cfg.seed)
+            print("wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)
+        elif ns.command == "evaluate":
+            cfg, net, _ = _load_run(ns.run_dir)
+            row = evaluate(net, cfg.map_dir, cfg.agents, ns.episodes, ns.seed, batteries=cfg.batteries,
+                           view=cfg.view, mission_steps=cfg.mission_steps)
+            print(json.dumps(row))
+    except (ValueError, FileNotFoundError) as err:
+        print(f"trainer_export: {err}", file=sys.stderr)
+        return 2
+    return 0

@@ -1,0 +1,37 @@
+"""Greedy (epsilon = 0) evaluation of a network, episode for episode the same
+episodes as ``firmware_sim evaluate --seed S`` (environment k of the batch is
+seeded ``episode_seed(S, k)``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from . import _env
+
+
+def evaluate(net: torch.nn.Module, map_dir: str, agents: int, episodes: int = 100, seed: int = 0,
+             batteries: bool = False, view: str = "shared", mission_steps: int = 30) -> dict:
+    """The Table-3 row of ``net`` over ``episodes`` episodes."""
+    env = _env.BatchEnv(map_dir, agents, episodes, seed, batteries=batteries, view=view, mission_steps=mission_steps)
+    obs = env.observe()
+    done = []
+    net.eval()
+    with torch.no_grad():
+        while not done:
+            actions = net(torch.from_numpy(obs)).argmax(dim=2).numpy().astype(np.int64)
+            obs, _, _, finished = env.step(actions)
+            done = finished
+    net.train()
+    r = np.array([f[1] for f in done], np.float64)
+    mu = np.array([f[2] for f in done], np.float64)
+    return {
+        "episodes": len(done),
+        "r_max": float(r.max()),
+        "r_mean": float(r.mean()),
+        "r_std": float(r.std(ddof=1)) if len(r) > 1 else 0.0,
+        "mu_min": float(mu.min()),
+        "mu_mean": float(mu.mean()),
+        "collisions_per_episode": float(np.mean([f[3] for f in done])),
+        "illegal_per_episode": float(np.mean([f[4] for f in done])),
+    }

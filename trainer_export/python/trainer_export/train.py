@@ -1,0 +1,250 @@
+"""The trainers: DDQL (centralised net, one head per boat), its dueling
+variant, and IDQL (one net per boat on its own image), all by the paper's
+Algorithm 1: epsilon-greedy acting, one shared replay memory, a gradient step
+per environment step, a double-DQN target per sample and per boat, Huber
+loss, hard target sync.
+
+Defaults are the paper's Table 2 and the authors' settings (design brief,
+"Reference semantics"); every one is a flag of ``python -m trainer_export
+train``. Every run is seeded: numpy, torch and the Rust environments.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import dataclasses
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from tqdm import tqdm
+
+from . import _env
+from .evaluate import evaluate
+from .nets import ACTIONS, ARCHITECTURES
+from .replay import Replay
+
+
+@dataclass
+class TrainConfig:
+    """One training run. Defaults: the paper (Table 2) and the authors' code."""
+
+    map_dir: str
+    agents: int = 3
+    algorithm: str = "ddql"  # ddql | dueling | idql
+    episodes: int = 3000
+    seed: int = 0
+    batteries: bool = False
+    lr: float = 1e-4
+    gamma: float = 0.95
+    batch_size: int = 32
+    memory: int = 10_000
+    epsilon_start: float = 0.99
+    epsilon_end: float = 0.05
+    #: Fraction of the episodes over which epsilon decays linearly.
+    epsilon_fraction: float = 0.4
+    #: Hard copy of the online net into the target net every N episodes.
+    target_sync_episodes: int = 100
+    #: Gradient steps per environment step (Algorithm 1: one).
+    grad_steps_per_env_step: int = 1
+    #: Environments stepped together (the paper: one).
+    envs: int = 1
+    #: Transitions collected before the first gradient step.
+    warmup: int = 32
+    filters: int = 16
+    hidden: int = 512
+    mission_steps: int = 30
+    failure_probability: float = 0.05
+    threads: int = 2
+    #: Evaluate (100 greedy episodes, seed ``eval_seed``) every N episodes.
+    eval_every: int = 250
+    eval_episodes: int = 100
+    eval_seed: int = 1
+    #: Stop early once this wall time (s) is spent (0: no limit).
+    max_seconds: float = 0.0
+    run_dir: str = "runs/run"
+    progress: bool = True
+
+    @property
+    def view(self) -> str:
+        return "per_boat" if self.algorithm == "idql" else "shared"
+
+
+@dataclass
+class TrainResult:
+    net: torch.nn.Module
+    summary: dict = field(default_factory=dict)
+
+
+def _epsilon(cfg: TrainConfig, episode: int) -> float:
+    span = max(1.0, cfg.epsilon_fraction * cfg.episodes)
+    frac = min(1.0, episode / span)
+    return cfg.epsilon_start + (cfg.epsilon_end - cfg.epsilon_start) * frac
+
+
+def _seed_everything(seed: int) -> np.random.Generator:
+    torch.manual_seed(seed)
+    torch.use_deterministic_algorithms(True)
+    return np.random.default_rng(seed)
+
+
+def make_net(cfg: TrainConfig, image_shape) -> torch.nn.Module:
+    c, h, w = image_shape
+    arch = ARCHITECTURES[cfg.algorithm]
+    return arch(c, h, w, cfg.agents, filters=cfg.filters, hidden=cfg.hidden)
+
+
+def _gradient_step(net, target, optimiser, replay: Replay, cfg: TrainConfig) -> float:
+    s, a, r, s2, done = replay.sample(cfg.batch_size)
+    q = net(s).gather(2, a.unsqueeze(2)).squeeze(2)  # [B, N]
+    with torch.no_grad():
+        # Double DQN, per sample and per boat: the online net picks a', the
+        # target net values it.
+        best = net(s2).argmax(dim=2, keepdim=True)  # [B, N, 1]
+        next_q = target(s2).gather(2, best).squeeze(2)  # [B, N]
+        y = r + cfg.gamma * (1.0 - done).unsqueeze(1) * next_q
+    loss = F.smooth_l1_loss(q, y)
+    optimiser.zero_grad(set_to_none=True)
+    loss.backward()
+    optimiser.step()
+    return loss.item()
+
+
+def train(cfg: TrainConfig) -> TrainResult:
+    """Trains one policy; writes ``episodes.csv``, ``eval.csv``,
+    ``learning_curve.png``, ``config.json`` and ``best.pt`` into
+    ``cfg.run_dir``; returns the best network (by the periodic evaluation)
+    and the training summary."""
+    if cfg.algorithm not in ARCHITECTURES:
+        raise ValueError(f"algorithm {cfg.algorithm!r}: expected one of {sorted(ARCHITECTURES)}")
+    torch.set_num_threads(cfg.threads)
+    rng = _seed_everything(cfg.seed)
+    run = Path(cfg.run_dir)
+    run.mkdir(parents=True, exist_ok=True)
+    (run / "config.json").write_text(json.dumps(dataclasses.asdict(cfg), indent=2))
+
+    env = _env.BatchEnv(cfg.map_dir, cfg.agents, cfg.envs, cfg.seed, batteries=cfg.batteries, view=cfg.view,
+                        failure_probability=cfg.failure_probability, mission_steps=cfg.mission_steps)
+    net = make_net(cfg, env.image_shape)
+    target = copy.deepcopy(net)
+    try:
+        optimiser = torch.optim.Adam(net.parameters(), lr=cfg.lr, fused=True)
+    except (RuntimeError, TypeError):
+        optimiser = torch.optim.Adam(net.parameters(), lr=cfg.lr)
+    obs = env.reset()
+    replay = Replay(cfg.memory, obs.shape[1:], cfg.agents, rng)
+
+    start = time.monotonic()
+    episode = 0
+    best_eval = -float("inf")
+    best_state = copy.deepcopy(net.state_dict())
+    evals = []
+    time_to = {}
+    last_losses = []
+    episodes_file = open(run / "episodes.csv", "w", newline="")
+    ep_csv = csv.writer(episodes_file)
+    ep_csv.writerow(["episode", "reward", "mu", "collisions", "illegal", "epsilon", "wall_s"])
+    bar = tqdm(total=cfg.episodes, desc=f"{cfg.algorithm} N={cfg.agents}", disable=None if cfg.progress else True, unit="ep")
+    recent = []
+    try:
+        while episode < cfg.episodes:
+            eps = _epsilon(cfg, episode)
+            with torch.no_grad():
+                greedy = net(torch.from_numpy(obs)).argmax(dim=2).numpy()
+            explore = rng.random(greedy.shape) < eps
+            actions = np.where(explore, rng.integers(0, ACTIONS, size=greedy.shape), greedy).astype(np.int64)
+            next_obs, rewards, dones, finished = env.step(actions)
+            replay.add(obs, actions, rewards, next_obs, dones)
+            obs = next_obs
+            if len(replay) >= max(cfg.warmup, cfg.batch_size):
+                for _ in range(cfg.envs * cfg.grad_steps_per_env_step):
+                    last_losses.append(_gradient_step(net, target, optimiser, replay, cfg))
+            for (_, reward, mu, collisions, illegal) in finished:
+                episode += 1
+                recent.append(reward)
+                ep_csv.writerow([episode, f"{reward:.4f}", f"{mu:.4f}", collisions, illegal, f"{eps:.4f}",
+                                 f"{time.monotonic() - start:.2f}"])
+                bar.update(1)
+                if episode % cfg.target_sync_episodes == 0:
+                    target.load_state_dict(net.state_dict())
+                if episode % cfg.eval_every == 0 or episode == cfg.episodes:
+                    row = evaluate(net, cfg.map_dir, cfg.agents, cfg.eval_episodes, cfg.eval_seed,
+                                   batteries=cfg.batteries, view=cfg.view, mission_steps=cfg.mission_steps)
+                    row.update(episode=episode, wall_s=time.monotonic() - start)
+                    evals.append(row)
+                    episodes_file.flush()
+                    print(json.dumps({k: round(v, 3) if isinstance(v, float) else v for k, v in row.items()}),
+                          flush=True)
+                    if row["r_mean"] > best_eval:
+                        best_eval = row["r_mean"]
+                        best_state = copy.deepcopy(net.state_dict())
+                    bar.set_postfix(eval=f"{row['r_mean']:.2f}", best=f"{best_eval:.2f}",
+                                    train=f"{np.mean(recent[-100:]):.2f}")
+                if episode >= cfg.episodes:
+                    break
+            if cfg.max_seconds and time.monotonic() - start > cfg.max_seconds:
+                break
+    finally:
+        bar.close()
+        episodes_file.close()
+    wall = time.monotonic() - start
+    with open(run / "eval.csv", "w", newline="") as f:
+        if evals:
+            w = csv.DictWriter(f, fieldnames=list(evals[0].keys()))
+            w.writeheader()
+            w.writerows(evals)
+    net.load_state_dict(best_state)
+    torch.save(best_state, run / "best.pt")
+    summary = {
+        "algorithm": cfg.algorithm,
+        "agents": cfg.agents,
+        "episodes": episode,
+        "seed": cfg.seed,
+        "batteries": cfg.batteries,
+        "wall_time_s": round(wall, 1),
+        "final_mean_reward": round(float(np.mean(recent[-100:])) if recent else 0.0, 4),
+        "best_eval_mean_reward": round(best_eval, 4),
+        "best_eval_episode": next((e["episode"] for e in evals if e["r_mean"] == best_eval), None),
+        "eval_seed": cfg.eval_seed,
+        "hyperparameters": {k: v for k, v in dataclasses.asdict(cfg).items()
+                            if k not in ("map_dir", "run_dir", "progress")},
+    }
+    (run / "summary.json").write_text(json.dumps(summary, indent=2))
+    plot_learning_curve(run)
+    return TrainResult(net=net, summary=summary)
+
+
+def plot_learning_curve(run: Path) -> None:
+    """``learning_curve.png``: per-episode reward, its 100-episode mean, and
+    the periodic greedy evaluations (the paper's Fig. 12)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = list(csv.DictReader(open(run / "episodes.csv")))
+    if not rows:
+        return
+    ep = np.array([int(r["episode"]) for r in rows])
+    reward = np.array([float(r["reward"]) for r in rows])
+    k = min(100, len(reward))
+    smooth = np.convolve(reward, np.ones(k) / k, mode="valid")
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(ep, reward, color="0.8", lw=0.5, label="episode reward (training, epsilon-greedy)")
+    ax.plot(ep[k - 1:], smooth, color="C0", label=f"{k}-episode mean")
+    evals = list(csv.DictReader(open(run / "eval.csv"))) if (run / "eval.csv").exists() else []
+    if evals:
+        ax.plot([int(e["episode"]) for e in evals], [float(e["r_mean"]) for e in evals], "o-", color="C3",
+                label="greedy evaluation (100 episodes)")
+    ax.set_xlabel("episode")
+    ax.set_ylabel("accumulated reward R")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(run / "learning_curve.png", dpi=120)
+    plt.close(fig)

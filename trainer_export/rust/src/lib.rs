@@ -1,0 +1,256 @@
+//! `trainer_export._env`: the firmware_sim environment for the Python
+//! trainers, batched, numpy arrays in and out. No environment rule lives
+//! here or in Python: this module only moves arrays across.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use firmware_sim::batch::{BatchEnv as RustBatchEnv, BatchView};
+use firmware_sim::env::{Charges, EnvConfig, episode_seed};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2};
+use onboard::map_file;
+use onboard::world::Map;
+use onboard::world::observation::{CHANNELS, EGO_ENCODING, SHARED_ENCODING};
+use protocol::Move;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Loads a map folder; returns its description as a dict (name, rows,
+/// cols, water_cells, fingerprint, deploy).
+#[pyfunction]
+fn map_info<'py>(py: Python<'py>, map_dir: &str) -> PyResult<Bound<'py, PyDict>> {
+    let file = map_file::load(Path::new(map_dir)).map_err(value_error)?;
+    let d = PyDict::new(py);
+    d.set_item("name", &file.name)?;
+    d.set_item("rows", file.map.rows())?;
+    d.set_item("cols", file.map.cols())?;
+    d.set_item("water_cells", file.map.water_count())?;
+    d.set_item("fingerprint", hex(file.map.fingerprint()))?;
+    let deploy: Vec<(u8, u8)> = file
+        .map
+        .deploy_cells()
+        .iter()
+        .map(|c| (c.row, c.col))
+        .collect();
+    d.set_item("deploy", deploy)?;
+    Ok(d)
+}
+
+/// The environment constants the trainers and the model contract use.
+#[pyfunction]
+fn contract<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("action_order", Move::ACTION_ORDER)?;
+    d.set_item("channels", CHANNELS)?;
+    d.set_item("shared_encoding", SHARED_ENCODING.name)?;
+    d.set_item("shared_encoding_version", SHARED_ENCODING.version)?;
+    d.set_item("ego_encoding", EGO_ENCODING.name)?;
+    d.set_item("ego_encoding_version", EGO_ENCODING.version)?;
+    Ok(d)
+}
+
+/// The seed of episode `k` of a run seeded `base` (as `firmware_sim
+/// evaluate` uses it).
+#[pyfunction]
+fn episode_seed_of(base: u64, k: u64) -> u64 {
+    episode_seed(base, k)
+}
+
+/// `batch` environments stepped together.
+///
+/// Observations are float32 `[batch, 3, rows, cols]` (view "shared") or
+/// `[batch, agents, 3, rows, cols]` (view "per_boat"); actions int64
+/// `[batch, agents]` in 0..8; rewards float32 `[batch, agents]`; dones bool
+/// `[batch]`. A finished environment restarts at once with the next
+/// episode seed; the observation returned for it is the new episode's.
+#[pyclass(name = "BatchEnv", module = "trainer_export._env")]
+struct PyBatchEnv {
+    inner: RustBatchEnv,
+    map: Arc<Map>,
+    obs: Vec<f32>,
+}
+
+#[pymethods]
+impl PyBatchEnv {
+    #[new]
+    #[pyo3(signature = (map_dir, agents, batch, seed, batteries=false, view="shared", failure_probability=0.05, mission_steps=30, charges=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        map_dir: &str,
+        agents: usize,
+        batch: usize,
+        seed: u64,
+        batteries: bool,
+        view: &str,
+        failure_probability: f64,
+        mission_steps: u32,
+        charges: Option<Vec<f64>>,
+    ) -> PyResult<Self> {
+        let file = map_file::load(Path::new(map_dir)).map_err(value_error)?;
+        let map: Arc<Map> = Arc::from(file.map);
+        let view = match view {
+            "shared" => BatchView::Shared,
+            "per_boat" => BatchView::PerBoat,
+            other => {
+                return Err(value_error(format!(
+                    "view {other:?}: expected \"shared\" or \"per_boat\""
+                )));
+            }
+        };
+        if batch == 0 {
+            return Err(value_error("batch must be at least 1"));
+        }
+        let mut cfg = EnvConfig::paper(agents);
+        cfg.batteries = batteries;
+        cfg.failure_probability = failure_probability;
+        cfg.mission_steps = mission_steps;
+        if let Some(levels) = charges {
+            cfg.charges = Charges::Fixed(levels);
+        }
+        let inner = RustBatchEnv::new(map.clone(), cfg, batch, seed, view).map_err(value_error)?;
+        let obs = vec![0.0; inner.observation_stride() * batch];
+        Ok(PyBatchEnv { inner, map, obs })
+    }
+
+    #[getter]
+    fn batch(&self) -> usize {
+        self.inner.len()
+    }
+
+    #[getter]
+    fn agents(&self) -> usize {
+        self.inner.agents()
+    }
+
+    /// `(channels, rows, cols)` of one image.
+    #[getter]
+    fn image_shape(&self) -> (usize, usize, usize) {
+        (CHANNELS, self.map.rows(), self.map.cols())
+    }
+
+    #[getter]
+    fn map_fingerprint(&self) -> String {
+        hex(self.map.fingerprint())
+    }
+
+    /// Every environment's current observation.
+    fn observe<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.inner.observe(&mut self.obs).map_err(value_error)?;
+        self.obs_array(py)
+    }
+
+    /// Restarts every environment on a fresh episode; returns observations.
+    fn reset<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.inner.reset();
+        self.observe(py)
+    }
+
+    /// Steps all environments: returns `(observations, rewards, dones,
+    /// finished)` where `finished` lists `(env, reward, mu, collisions,
+    /// illegal)` for each episode that ended in this step.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, i64>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyArray1<bool>>,
+        Vec<(usize, f32, f32, u32, u32)>,
+    )> {
+        let (b, n) = (self.inner.len(), self.inner.agents());
+        let actions = actions.as_slice().map_err(value_error)?;
+        let mut rewards = vec![0.0f32; b * n];
+        let mut dones = vec![false; b];
+        let finished = self
+            .inner
+            .step(actions, &mut rewards, &mut dones, &mut self.obs)
+            .map_err(value_error)?;
+        let rewards = PyArray1::from_vec(py, rewards).reshape([b, n])?.into_any();
+        let finished = finished
+            .into_iter()
+            .map(|f| (f.env, f.total_reward, f.mu, f.collisions, f.illegal))
+            .collect();
+        Ok((
+            self.obs_array(py)?,
+            rewards,
+            PyArray1::from_vec(py, dones),
+            finished,
+        ))
+    }
+}
+
+impl PyBatchEnv {
+    fn obs_array<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let (c, h, w) = self.image_shape();
+        let b = self.inner.len();
+        let flat = PyArray1::from_slice(py, &self.obs);
+        let shaped = if self.inner.observation_stride() == c * h * w {
+            flat.reshape(vec![b, c, h, w])?
+        } else {
+            flat.reshape(vec![b, self.inner.agents(), c, h, w])?
+        };
+        Ok(shaped.into_any())
+    }
+}
+
+/// Evaluates a baseline (`lawnmower`, `greedy`, `random`) exactly as
+/// `firmware_sim evaluate` does; returns the Table-3 row as a dict.
+#[pyfunction]
+#[pyo3(signature = (map_dir, agents, policy, episodes=100, seed=0, batteries=false))]
+fn evaluate_baseline<'py>(
+    py: Python<'py>,
+    map_dir: &str,
+    agents: usize,
+    policy: &str,
+    episodes: u64,
+    seed: u64,
+    batteries: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let file = map_file::load(Path::new(map_dir)).map_err(value_error)?;
+    let mut p = firmware_sim::policy::baseline(policy)
+        .ok_or_else(|| value_error(format!("unknown baseline {policy:?}")))?;
+    let mut cfg = EnvConfig::paper(agents);
+    cfg.batteries = batteries;
+    let r = firmware_sim::eval::evaluate(
+        Arc::from(file.map),
+        &file.name,
+        cfg,
+        p.as_mut(),
+        episodes,
+        seed,
+    )
+    .map_err(value_error)?;
+    let d = PyDict::new(py);
+    d.set_item("policy", r.policy)?;
+    d.set_item("agents", r.agents)?;
+    d.set_item("episodes", r.episodes)?;
+    d.set_item("r_max", r.r_max)?;
+    d.set_item("r_mean", r.r_mean)?;
+    d.set_item("r_std", r.r_std)?;
+    d.set_item("mu_min", r.mu_min)?;
+    d.set_item("mu_mean", r.mu_mean)?;
+    d.set_item("collisions_per_episode", r.collisions_per_episode)?;
+    d.set_item("illegal_per_episode", r.illegal_per_episode)?;
+    Ok(d)
+}
+
+#[pymodule]
+fn _env(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyBatchEnv>()?;
+    m.add_function(wrap_pyfunction!(map_info, m)?)?;
+    m.add_function(wrap_pyfunction!(contract, m)?)?;
+    m.add_function(wrap_pyfunction!(episode_seed_of, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate_baseline, m)?)?;
+    Ok(())
+}

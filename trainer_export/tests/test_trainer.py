@@ -1,0 +1,162 @@
+"""trainer_export against its contract: the binding is the Rust environment
+bit for bit, training is deterministic, and an export carries the model
+contract and golden vectors that ONNX Runtime reproduces."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import onnx
+import onnxruntime as ort
+import pytest
+import torch
+
+from trainer_export import _env, golden
+from trainer_export.export import export_policy
+from trainer_export.nets import DuelingQNet
+from trainer_export.train import TrainConfig, train
+
+REPO = Path(__file__).resolve().parents[2]
+MAP = str(REPO / "maps" / "ypacarai_14x10")
+
+#: Named tolerance for PyTorch vs ONNX Runtime on the same CPU (f32).
+CLOSE_ABS = 1e-4
+
+REQUIRED_KEYS = {
+    "contract_version", "observation_encoding", "observation_version", "input_layout", "grid_rows",
+    "grid_cols", "map_name", "map_fingerprint", "agents", "action_order", "max_idleness", "architecture",
+    "training",
+}
+
+
+def firmware_sim() -> str:
+    path = os.environ.get("LAKEPATROL_FIRMWARE_SIM")
+    if not path:
+        target = Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
+        path = str(target / "debug" / "firmware_sim")
+    assert Path(path).exists(), f"firmware_sim binary not found at {path}: build it or set LAKEPATROL_FIRMWARE_SIM"
+    return path
+
+
+def tiny(tmp_path: Path, **over) -> TrainConfig:
+    cfg = dict(map_dir=MAP, agents=2, episodes=8, hidden=32, memory=500, eval_every=4, eval_episodes=8,
+               target_sync_episodes=4, threads=1, progress=False, run_dir=str(tmp_path / "run"))
+    cfg.update(over)
+    return TrainConfig(**cfg)
+
+
+@pytest.mark.parametrize("view,batteries", [("shared", False), ("shared", True), ("per_boat", True)])
+def test_binding_observations_equal_the_rust_observation_function_bit_for_bit(tmp_path, view, batteries):
+    out = tmp_path / "rollout.bin"
+    cmd = [firmware_sim(), "rollout", "--map", MAP, "--agents", "3", "--seed", "4", "--view", view,
+           "--out", str(out)] + (["--battery"] if batteries else [])
+    subprocess.run(cmd, check=True)
+    rust = np.frombuffer(out.read_bytes(), dtype="<f4")
+    env = _env.BatchEnv(MAP, 3, 1, 4, batteries=batteries, view=view)
+    frames = [env.observe().copy()]
+    for k in range(30):
+        actions = np.array([[(3 * k + 5 * i) % 8 for i in range(3)]], dtype=np.int64)
+        obs, _, dones, finished = env.step(actions)
+        if k < 29:
+            frames.append(obs.copy())
+    # The binding restarts a finished environment: its last frame is a new
+    # episode's, so compare up to the last step before the end.
+    ours = np.concatenate([f.reshape(-1) for f in frames])
+    assert dones[0] and len(finished) == 1
+    assert ours.dtype == np.float32
+    assert np.array_equal(ours.view(np.uint32), rust[: ours.size].view(np.uint32))
+    if batteries:
+        dead = np.array([0.8, 0.3, 0.8], np.float32)
+        img = frames[-1].reshape(-1, 3, 14, 10)[0]
+        assert (np.all(img == dead[:, None, None], axis=0)).any(), "a dead boat is painted"
+
+
+def test_binding_refuses_bad_input_with_a_reason():
+    with pytest.raises(ValueError, match="9 boats"):
+        _env.BatchEnv(MAP, 9, 1, 0)
+    with pytest.raises(ValueError, match="view"):
+        _env.BatchEnv(MAP, 2, 1, 0, view="sideways")
+    env = _env.BatchEnv(MAP, 2, 2, 0)
+    with pytest.raises(ValueError, match="not in 0..8"):
+        env.step(np.array([[0, 9], [0, 0]], dtype=np.int64))
+    with pytest.raises(ValueError, match="actions"):
+        env.step(np.zeros((2, 3), dtype=np.int64))
+    with pytest.raises(ValueError, match="cannot read"):
+        _env.map_info(str(REPO / "maps" / "nowhere"))
+
+
+def test_training_is_deterministic_for_a_seed(tmp_path):
+    a = train(tiny(tmp_path / "a", seed=3)).net.state_dict()
+    b = train(tiny(tmp_path / "b", seed=3)).net.state_dict()
+    c = train(tiny(tmp_path / "c", seed=4)).net.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert not all(torch.equal(a[k], c[k]) for k in a)
+    rows_a = (tmp_path / "a" / "run" / "episodes.csv").read_text().splitlines()
+    rows_b = (tmp_path / "b" / "run" / "episodes.csv").read_text().splitlines()
+    assert [r.rsplit(",", 1)[0] for r in rows_a] == [r.rsplit(",", 1)[0] for r in rows_b]
+
+
+@pytest.mark.parametrize("algorithm", ["ddql", "dueling", "idql"])
+def test_smoke_train_export_and_onnxruntime_reproduces_the_golden_vectors(tmp_path, algorithm):
+    cfg = tiny(tmp_path, algorithm=algorithm)
+    result = train(cfg)
+    run = Path(cfg.run_dir)
+    for name in ["episodes.csv", "eval.csv", "learning_curve.png", "summary.json", "config.json", "best.pt"]:
+        assert (run / name).exists(), name
+    assert len((run / "episodes.csv").read_text().splitlines()) == 1 + cfg.episodes
+    model, gold = export_policy(result.net, tmp_path / "models", "smoke", MAP, cfg.agents, result.summary)
+
+    m = onnx.load(str(model))
+    assert m.opset_import[0].version >= 17
+    props = {p.key: p.value for p in m.metadata_props}
+    assert REQUIRED_KEYS <= props.keys()
+    info = _env.map_info(MAP)
+    assert props["map_fingerprint"] == info["fingerprint"]
+    assert props["agents"] == "2" and props["grid_rows"] == "14" and props["grid_cols"] == "10"
+    assert props["action_order"] == "N,NE,E,SE,S,SW,W,NW"
+    assert json.loads(props["training"])["episodes"] == cfg.episodes
+    (inp,) = m.graph.input
+    (out,) = m.graph.output
+    assert inp.name == "state" and out.name == "q"
+    dims = [d.dim_param or d.dim_value for d in inp.type.tensor_type.shape.dim]
+    expected = [2, 3, 14, 10] if algorithm == "idql" else [3, 14, 10]
+    assert isinstance(dims[0], str) and dims[1:] == expected, dims
+    assert props["input_layout"] == ("per_boat" if algorithm == "idql" else "shared")
+    assert props["observation_encoding"] == ("lakepatrol-rgb-ego" if algorithm == "idql" else "lakepatrol-rgb")
+
+    header, inputs, outputs = golden.read(gold)
+    assert header["model_sha256"] == hashlib.sha256(model.read_bytes()).hexdigest()
+    assert header["count"] >= 256 + 32 and header["rollout_count"] >= 256
+    assert outputs.shape[1:] == (2, 8)
+    session = ort.InferenceSession(str(model), providers=["CPUExecutionProvider"])
+    got = session.run(["q"], {"state": inputs})[0]
+    assert got.shape == outputs.shape
+    assert np.abs(got - outputs).max() <= CLOSE_ABS
+    # Greedy actions agree, except where the reference's top two Q-values
+    # are closer than the tolerance.
+    top2 = np.sort(outputs, axis=2)[:, :, -2:]
+    ambiguous = (top2[:, :, 1] - top2[:, :, 0]) < CLOSE_ABS
+    differ = got.argmax(axis=2) != outputs.argmax(axis=2)
+    assert not (differ & ~ambiguous).any()
+
+
+def test_dueling_q_is_value_plus_mean_free_advantage():
+    net = DuelingQNet(3, 14, 10, 3, hidden=32)
+    x = torch.rand(4, 3, 14, 10)
+    q = net(x)
+    v = net.value(net.trunk(x)).view(-1, 1)
+    assert torch.allclose(q.mean(dim=2), v.expand(-1, 3), atol=1e-6)
+
+
+def test_baseline_evaluation_matches_firmware_sim(tmp_path):
+    py = _env.evaluate_baseline(MAP, 3, "lawnmower", episodes=10, seed=2)
+    out = subprocess.run([firmware_sim(), "evaluate", "--map", MAP, "--agents", "3", "--policy", "lawnmower",
+                          "--episodes", "10", "--seed", "2", "--json"], check=True, capture_output=True).stdout
+    rust = json.loads(out)
+    assert py["r_mean"] == pytest.approx(rust["r_mean"], abs=1e-6)
+    assert py["mu_mean"] == pytest.approx(rust["mu_mean"], abs=1e-6)
