@@ -1,8 +1,8 @@
 //! Many environments stepped at once, with observations written into one
 //! contiguous buffer: the form the trainer's binding uses.
 //!
-//! Layout: moves are `[batch, agents]` action indices (0..8, the model's
-//! action order); rewards `[batch, agents]`; observations `[batch, C, H, W]`
+//! Layout: moves are `[batch, agents]` move codes (0..8 in the model's
+//! action order, 8 = stay); rewards `[batch, agents]`; observations `[batch, C, H, W]`
 //! for the shared view or `[batch, agents, C, H, W]` for the per-boat (ego)
 //! views of IDQL. An environment that finishes its mission is reset at
 //! once with the next episode seed (`episode_seed(seed, k)`, k counting
@@ -36,7 +36,7 @@ pub enum BatchError {
         expected: usize,
         got: usize,
     },
-    /// An action index outside 0..8.
+    /// A move code outside 0..=8.
     Action { index: usize, value: i64 },
 }
 
@@ -49,7 +49,10 @@ impl std::fmt::Display for BatchError {
                 got,
             } => write!(f, "{what}: expected {expected} values, got {got}"),
             BatchError::Action { index, value } => {
-                write!(f, "action {value} at position {index} is not in 0..8")
+                write!(
+                    f,
+                    "action {value} at position {index} is not a move code (0..=8)"
+                )
             }
         }
     }
@@ -196,7 +199,7 @@ impl BatchEnv {
         if let Some((index, &value)) = actions
             .iter()
             .enumerate()
-            .find(|(_, a)| !(0..8).contains(*a))
+            .find(|(_, a)| !(0..=8).contains(*a))
         {
             return Err(BatchError::Action { index, value });
         }
@@ -205,7 +208,7 @@ impl BatchEnv {
         let mut moves = vec![Move::Stay; n];
         for k in 0..b {
             for (m, &a) in moves.iter_mut().zip(&actions[k * n..(k + 1) * n]) {
-                *m = Move::ACTIONS[a as usize];
+                *m = Move::from_code(a as u8).unwrap_or(Move::Stay);
             }
             let outcome: StepOutcome =
                 self.envs[k].step(&moves).map_err(|_| BatchError::Length {
@@ -239,6 +242,30 @@ impl BatchEnv {
             );
         }
         Ok(finished)
+    }
+}
+
+impl BatchEnv {
+    /// Turns per-boat scores (`[batch, agents, 8]`, e.g. a network's
+    /// Q-values) into move codes `[batch, agents]` with the boats' one
+    /// conflict rule ([`onboard::baseline::deconflict`]).
+    pub fn decide(&self, scores: &[f32], out: &mut [i64]) -> Result<(), BatchError> {
+        let n = self.agents();
+        check("scores", self.len() * n * 8, scores.len())?;
+        check("moves", self.len() * n, out.len())?;
+        let mut rows = [[0.0f32; 8]; onboard::capacity::MAX_BOATS];
+        let mut moves = [Move::Stay; onboard::capacity::MAX_BOATS];
+        for (k, env) in self.envs.iter().enumerate() {
+            for (i, row) in rows.iter_mut().enumerate().take(n) {
+                row.copy_from_slice(&scores[(k * n + i) * 8..(k * n + i + 1) * 8]);
+            }
+            let marks = env.marks();
+            onboard::baseline::deconflict(env.map(), &marks[..n], &rows[..n], &mut moves[..n]);
+            for (slot, m) in out[k * n..(k + 1) * n].iter_mut().zip(&moves) {
+                *slot = i64::from(m.code());
+            }
+        }
+        Ok(())
     }
 }
 

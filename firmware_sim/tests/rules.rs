@@ -470,3 +470,47 @@ fn the_batch_writes_each_envs_observation_and_resets_finished_ones() {
         );
     }
 }
+
+#[test]
+fn batch_decide_applies_the_core_conflict_rule_to_each_env() {
+    let map: Arc<Map> = Arc::from(
+        map_file::load(&map_file::repo_maps_dir().join("ypacarai_14x10"))
+            .unwrap()
+            .map,
+    );
+    let batch = BatchEnv::new(map.clone(), EnvConfig::paper(3), 4, 9, BatchView::Shared).unwrap();
+    // Scores that make every boat want the same direction (a conflict-prone
+    // choice), different per environment.
+    let mut scores = vec![0.0f32; 4 * 3 * 8];
+    for k in 0..4 {
+        for i in 0..3 {
+            for a in 0..8 {
+                scores[(k * 3 + i) * 8 + a] = ((a + k) % 8) as f32;
+            }
+        }
+    }
+    let mut codes = vec![0i64; 12];
+    batch.decide(&scores, &mut codes).unwrap();
+    for (k, env) in batch.envs().iter().enumerate() {
+        let rows: Vec<[f32; 8]> = (0..3)
+            .map(|i| {
+                scores[(k * 3 + i) * 8..(k * 3 + i + 1) * 8]
+                    .try_into()
+                    .unwrap()
+            })
+            .collect();
+        let mut want = [Move::Stay; 3];
+        onboard::baseline::deconflict(&map, &env.marks()[..3], &rows, &mut want);
+        let got: Vec<Move> = codes[k * 3..(k + 1) * 3]
+            .iter()
+            .map(|&c| Move::from_code(c as u8).unwrap())
+            .collect();
+        assert_eq!(got, want.to_vec());
+        // No two boats aim at the same cell.
+        let targets: std::collections::HashSet<Cell> = (0..3)
+            .map(|i| env.boats()[i].cell.moved(got[i]).unwrap())
+            .collect();
+        assert_eq!(targets.len(), 3);
+    }
+    assert!(batch.decide(&scores[..5], &mut codes).is_err());
+}

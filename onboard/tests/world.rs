@@ -1,7 +1,7 @@
 //! The lake world of the core: map loading and validation, visit rules,
 //! the observation image value by value, paths and the baselines.
 
-use onboard::baseline::{LawnMower, greedy_moves};
+use onboard::baseline::{LawnMower, deconflict, greedy_moves};
 use onboard::map_file;
 use onboard::world::map::GridKind;
 use onboard::world::observation::{
@@ -522,5 +522,74 @@ mod paths_and_baselines {
                 }
             }
         }
+    }
+
+    fn prefer(order: &[Move]) -> [f32; 8] {
+        // Scores that rank `order` first to last, everything else lowest.
+        let mut s = [-100.0f32; 8];
+        for (rank, m) in order.iter().enumerate() {
+            s[usize::from(m.code())] = 10.0 - rank as f32;
+        }
+        s
+    }
+
+    #[test]
+    fn deconflict_lets_the_lower_id_keep_its_choice_and_the_other_take_its_next_best() {
+        let map = small();
+        // Both boats want (1,2); boat 0 gets it, boat 1 takes its second choice.
+        let boats = [
+            BoatMark {
+                cell: Cell::new(1, 1),
+                dead: false,
+            },
+            BoatMark {
+                cell: Cell::new(1, 3),
+                dead: false,
+            },
+        ];
+        let scores = [prefer(&[Move::E]), prefer(&[Move::W, Move::S])];
+        let mut out = [Move::Stay; 2];
+        deconflict(&map, &boats, &scores, &mut out);
+        assert_eq!(out, [Move::E, Move::S]);
+    }
+
+    #[test]
+    fn deconflict_never_swaps_never_enters_a_dead_boat_and_skips_illegal_moves() {
+        let map = small();
+        let boats = [
+            BoatMark {
+                cell: Cell::new(1, 1),
+                dead: false,
+            },
+            BoatMark {
+                cell: Cell::new(1, 2),
+                dead: false,
+            },
+            BoatMark {
+                cell: Cell::new(2, 3),
+                dead: true,
+            },
+        ];
+        // Boat 0's best is N (land), then E (boat 1's cell, undecided), then S.
+        // Boat 1's best is W (a swap with boat 0? no: boat 0 went S), then
+        // SE (the dead boat), then E.
+        let scores = [
+            prefer(&[Move::N, Move::E, Move::S]),
+            prefer(&[Move::SE, Move::W, Move::E]),
+            prefer(&[Move::N]),
+        ];
+        let mut out = [Move::Stay; 3];
+        deconflict(&map, &boats, &scores, &mut out);
+        assert_eq!(out, [Move::S, Move::W, Move::Stay]);
+        // A boat whose only allowed targets are blocked stays; NaN is never chosen.
+        let scores = [[f32::NAN; 8], prefer(&[Move::W])];
+        let mut out = [Move::N; 2];
+        deconflict(&map, &boats[..2], &scores, &mut out);
+        assert_eq!(out[0], Move::Stay);
+        assert_eq!(
+            out[1],
+            Move::E,
+            "W is boat 0's cell (it stays); among equal scores the lowest legal action, E"
+        );
     }
 }

@@ -82,7 +82,7 @@ def test_binding_refuses_bad_input_with_a_reason():
     with pytest.raises(ValueError, match="view"):
         _env.BatchEnv(MAP, 2, 1, 0, view="sideways")
     env = _env.BatchEnv(MAP, 2, 2, 0)
-    with pytest.raises(ValueError, match="not in 0..8"):
+    with pytest.raises(ValueError, match="not a move code"):
         env.step(np.array([[0, 9], [0, 0]], dtype=np.int64))
     with pytest.raises(ValueError, match="actions"):
         env.step(np.zeros((2, 3), dtype=np.int64))

@@ -1,22 +1,28 @@
-//! Greedy: each boat takes the legal move with the highest immediate reward,
-//! deciding in id order so conflicts resolve the same way everywhere.
+//! Choosing one move per boat from per-boat scores, with the one
+//! deterministic conflict rule every boat applies identically; and the
+//! greedy baseline, which scores moves by their immediate reward.
 
 use protocol::Move;
 
 use crate::world::reward::travel_reward;
 use crate::world::{BoatMark, Map, VisitState};
 
-/// Chooses one move per boat into `out` (same length as `boats`).
+/// Chooses one move per boat into `out` from `scores[i][a]` (boat i, action
+/// a in action order): Q-values of a policy network, or immediate rewards.
 ///
-/// Boat `i` (in id order) considers its legal moves and skips any that
-/// could collide with what is already known: a target claimed by a lower id,
-/// the cell of a dead boat, the cell of a boat not yet decided (it may fail
-/// to leave), the cell of a lower-id boat that stays, or a swap with a
-/// lower-id boat. Among the rest it takes the highest
-/// [`travel_reward`] (ties: lowest action index). A boat with no safe move,
-/// and a dead boat, stays (`Move::Stay`).
-pub fn greedy_moves(map: &Map, visits: &VisitState, t: u32, boats: &[BoatMark], out: &mut [Move]) {
-    let n = boats.len().min(out.len());
+/// Boats decide in id order. Boat `i` takes its best-scoring legal move
+/// (ties: lowest action index) among those that cannot collide with what is
+/// already known: not a target claimed by a lower id, not a swap with a
+/// lower id, not the cell of a lower id that stays, not the cell of a dead
+/// boat, not the cell of a boat still to decide (it may fail to leave). So a
+/// lower id keeps its choice and a higher id takes its next-best allowed
+/// move (the paper's "second highest Q-value"). A boat with no allowed move,
+/// and a dead boat, stays (`Move::Stay`). NaN scores are never chosen.
+///
+/// `boats`, `scores` and `out` have one entry per boat (extra entries of
+/// the longer ones are ignored).
+pub fn deconflict(map: &Map, boats: &[BoatMark], scores: &[[f32; 8]], out: &mut [Move]) {
+    let n = boats.len().min(out.len()).min(scores.len());
     for i in 0..n {
         out[i] = Move::Stay;
         if boats[i].dead {
@@ -24,7 +30,7 @@ pub fn greedy_moves(map: &Map, visits: &VisitState, t: u32, boats: &[BoatMark], 
         }
         let here = boats[i].cell;
         let mut best: Option<(f32, Move)> = None;
-        for m in Move::ACTIONS {
+        for (a, m) in Move::ACTIONS.into_iter().enumerate() {
             let Some(to) = map.target(here, m) else {
                 continue;
             };
@@ -33,21 +39,21 @@ pub fn greedy_moves(map: &Map, visits: &VisitState, t: u32, boats: &[BoatMark], 
                     return false;
                 }
                 let other = &boats[j];
+                if other.dead {
+                    return to == other.cell;
+                }
                 if j < i {
                     let decided_to = other.cell.moved(out[j]).unwrap_or(other.cell);
                     let swap = decided_to == here && to == other.cell;
-                    to == decided_to || swap || (to == other.cell && out[j] == Move::Stay)
+                    to == decided_to || swap
                 } else {
                     to == other.cell
                 }
             });
-            if blocked {
+            let value = scores[i][a];
+            if blocked || value.is_nan() {
                 continue;
             }
-            let Some(index) = map.index(to) else {
-                continue;
-            };
-            let value = travel_reward(map, visits, index, t, m);
             if best.is_none_or(|(v, _)| value > v) {
                 best = Some((value, m));
             }
@@ -56,4 +62,18 @@ pub fn greedy_moves(map: &Map, visits: &VisitState, t: u32, boats: &[BoatMark], 
             out[i] = m;
         }
     }
+}
+
+/// The greedy baseline: [`deconflict`] with each move scored by its
+/// immediate reward ([`travel_reward`]).
+pub fn greedy_moves(map: &Map, visits: &VisitState, t: u32, boats: &[BoatMark], out: &mut [Move]) {
+    let mut scores = [[f32::NAN; 8]; crate::capacity::MAX_BOATS];
+    for (score, boat) in scores.iter_mut().zip(boats) {
+        for (a, m) in Move::ACTIONS.into_iter().enumerate() {
+            if let Some(index) = map.target(boat.cell, m).and_then(|c| map.index(c)) {
+                score[a] = travel_reward(map, visits, index, t, m);
+            }
+        }
+    }
+    deconflict(map, boats, &scores[..boats.len().min(scores.len())], out);
 }

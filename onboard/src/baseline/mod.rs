@@ -5,5 +5,5 @@
 mod greedy;
 mod lawnmower;
 
-pub use greedy::greedy_moves;
+pub use greedy::{deconflict, greedy_moves};
 pub use lawnmower::LawnMower;

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import torch
 
-from .evaluate import evaluate
+from .evaluate import OnnxPolicy, evaluate
 from .export import export_policy
 from .train import TrainConfig, make_net, train
 from . import _env
@@ -59,10 +59,21 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--run-dir", required=True)
     e.add_argument("--out", required=True)
     e.add_argument("--name", required=True)
-    v = sub.add_parser("evaluate", help="100 greedy episodes of a finished run, Table-3 row as JSON")
-    v.add_argument("--run-dir", required=True)
+    v = sub.add_parser("evaluate", help="100 greedy episodes of a run or an exported model, Table-3 row as JSON")
+    src = v.add_mutually_exclusive_group(required=True)
+    src.add_argument("--run-dir")
+    src.add_argument("--model", help="an exported .onnx, run by ONNX Runtime")
+    v.add_argument("--map-dir", help="with --model: the map folder (default maps/<map_name> of the model)")
+    v.add_argument("--batteries", action=argparse.BooleanOptionalAction, default=None,
+                   help="default: as trained")
     v.add_argument("--episodes", type=int, default=100)
     v.add_argument("--seed", type=int, default=0)
+    tb = sub.add_parser("table", help="Table-3 rows (Markdown) of exported models, 100 episodes at seed 0")
+    tb.add_argument("models", nargs="+")
+    tb.add_argument("--episodes", type=int, default=100)
+    tb.add_argument("--seed", type=int, default=0)
+    tb.add_argument("--batteries", action=argparse.BooleanOptionalAction, default=None,
+                    help="default: as trained")
     ns = parser.parse_args(argv)
     try:
         if ns.command == "train":
@@ -80,10 +91,36 @@ def main(argv: list[str] | None = None) -> int:
                                   batteries=cfg.batteries, mission_steps=cfg.mission_steps, seed=cfg.seed)
             print("wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)
         elif ns.command == "evaluate":
-            cfg, net, _ = _load_run(ns.run_dir)
-            row = evaluate(net, cfg.map_dir, cfg.agents, ns.episodes, ns.seed, batteries=cfg.batteries,
-                           view=cfg.view, mission_steps=cfg.mission_steps)
+            if ns.model:
+                net = OnnxPolicy(ns.model)
+                p = net.props
+                training = json.loads(p["training"])
+                map_dir = ns.map_dir or str(Path(__file__).resolve().parents[3] / "maps" / p["map_name"])
+                agents, view, steps = int(p["agents"]), p["input_layout"], int(p["max_idleness"])
+                batteries = training.get("batteries", False) if ns.batteries is None else ns.batteries
+            else:
+                cfg, net, _ = _load_run(ns.run_dir)
+                map_dir, agents, view, steps = cfg.map_dir, cfg.agents, cfg.view, cfg.mission_steps
+                batteries = cfg.batteries if ns.batteries is None else ns.batteries
+            row = evaluate(net, map_dir, agents, ns.episodes, ns.seed, batteries=batteries, view=view,
+                           mission_steps=steps)
+            row.update(batteries=batteries, agents=agents)
             print(json.dumps(row))
+        elif ns.command == "table":
+            print("| policy | N | battery | R_max | R̄ | σ_R | μ_min | μ̄ | collisions/ep | illegal/ep | episodes | train wall (s) |")
+            print("| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+            for path in ns.models:
+                net = OnnxPolicy(path)
+                p = net.props
+                training = json.loads(p["training"])
+                map_dir = str(Path(__file__).resolve().parents[3] / "maps" / p["map_name"])
+                batteries = training.get("batteries", False) if ns.batteries is None else ns.batteries
+                r = evaluate(net, map_dir, int(p["agents"]), ns.episodes, ns.seed, batteries=batteries,
+                             view=p["input_layout"], mission_steps=int(p["max_idleness"]))
+                print(f"| {Path(path).stem} | {p['agents']} | {'on' if batteries else 'off'} | {r['r_max']:.2f} "
+                      f"| {r['r_mean']:.2f} | {r['r_std']:.2f} | {r['mu_min']:.2f} | {r['mu_mean']:.2f} "
+                      f"| {r['collisions_per_episode']:.2f} | {r['illegal_per_episode']:.2f} "
+                      f"| {training['episodes']} | {training['wall_time_s']:.0f} |")
     except (ValueError, FileNotFoundError) as err:
         print(f"trainer_export: {err}", file=sys.stderr)
         return 2

@@ -10,16 +10,44 @@ import torch
 from . import _env
 
 
+class OnnxPolicy(torch.nn.Module):
+    """An exported model run by ONNX Runtime, usable wherever a net is."""
+
+    def __init__(self, path: str):
+        super().__init__()
+        import onnx
+        import onnxruntime as ort
+
+        self.props = {p.key: p.value for p in onnx.load(path, load_external_data=False).metadata_props}
+        self.session = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
+
+    def forward(self, state: torch.Tensor) -> torch.Tensor:
+        return torch.from_numpy(self.session.run(["q"], {"state": state.numpy()})[0])
+
+
 def evaluate(net: torch.nn.Module, map_dir: str, agents: int, episodes: int = 100, seed: int = 0,
-             batteries: bool = False, view: str = "shared", mission_steps: int = 30) -> dict:
-    """The Table-3 row of ``net`` over ``episodes`` episodes."""
+             batteries: bool = False, view: str = "shared", mission_steps: int = 30,
+             decode: str = "deconflict") -> dict:
+    """The Table-3 row of ``net`` over ``episodes`` episodes.
+
+    ``decode="deconflict"`` (default) turns Q-values into moves as the boats
+    do (the environment's one conflict rule: in id order, each boat's best
+    legal move that cannot collide with what is already decided, else stay);
+    ``decode="argmax"`` takes each head's raw argmax, as the paper's
+    evaluation did."""
+    if decode not in ("deconflict", "argmax"):
+        raise ValueError(f"decode {decode!r}: expected 'deconflict' or 'argmax'")
     env = _env.BatchEnv(map_dir, agents, episodes, seed, batteries=batteries, view=view, mission_steps=mission_steps)
     obs = env.observe()
     done = []
     net.eval()
     with torch.no_grad():
         while not done:
-            actions = net(torch.from_numpy(obs)).argmax(dim=2).numpy().astype(np.int64)
+            q = net(torch.from_numpy(obs))
+            if decode == "argmax":
+                actions = q.argmax(dim=2).numpy().astype(np.int64)
+            else:
+                actions = env.decide(np.ascontiguousarray(q.numpy(), dtype=np.float32))
             obs, _, _, finished = env.step(actions)
             done = finished
     net.train()

@@ -155,7 +155,12 @@ def train(cfg: TrainConfig) -> TrainResult:
         while episode < cfg.episodes:
             eps = _epsilon(cfg, episode)
             with torch.no_grad():
-                greedy = net(torch.from_numpy(obs)).argmax(dim=2).numpy()
+                q = net(torch.from_numpy(obs)).numpy()
+            # Act as the boats do: Q-values through the conflict rule; where
+            # it would stay (no allowed move), the raw argmax (the network
+            # has no stay action to learn).
+            greedy = env.decide(np.ascontiguousarray(q, dtype=np.float32))
+            greedy = np.where(greedy == ACTIONS, q.argmax(axis=2), greedy)
             explore = rng.random(greedy.shape) < eps
             actions = np.where(explore, rng.integers(0, ACTIONS, size=greedy.shape), greedy).astype(np.int64)
             next_obs, rewards, dones, finished = env.step(actions)

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use firmware_sim::batch::{BatchEnv as RustBatchEnv, BatchView};
 use firmware_sim::env::{Charges, EnvConfig, episode_seed};
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3};
 use onboard::map_file;
 use onboard::world::Map;
 use onboard::world::observation::{CHANNELS, EGO_ENCODING, SHARED_ENCODING};
@@ -152,6 +152,22 @@ impl PyBatchEnv {
     fn reset<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.inner.reset();
         self.observe(py)
+    }
+
+    /// Move codes int64 `[batch, agents]` (0..8, 8 = stay) from per-boat
+    /// scores float32 `[batch, agents, 8]` (Q-values), by the boats' one
+    /// conflict rule: in id order, each boat's best legal move that cannot
+    /// collide with what is already decided.
+    fn decide<'py>(
+        &self,
+        py: Python<'py>,
+        scores: PyReadonlyArray3<'py, f32>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (b, n) = (self.inner.len(), self.inner.agents());
+        let scores = scores.as_slice().map_err(value_error)?;
+        let mut out = vec![0i64; b * n];
+        self.inner.decide(scores, &mut out).map_err(value_error)?;
+        Ok(PyArray1::from_vec(py, out).reshape([b, n])?.into_any())
     }
 
     /// Steps all environments: returns `(observations, rewards, dones,

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Trains and exports the shipped policies (models/) exactly as recorded in
+# docs/RESULTS.md. Run from the repository root with the trainer's venv
+# active (see trainer_export/README.md). One run at a time: on a 2-core
+# machine two runs in parallel are each 2.5x slower.
+#
+#   scripts/train_models.sh [NAME...]     default: all
+set -euo pipefail
+cd "$(dirname "$0")/.."
+MAP=maps/ypacarai_14x10
+RUNS="${RUNS:-runs}"
+
+declare -A ARGS=(
+    [ddql_n1]="--agents 1 --algorithm ddql"
+    [ddql_n2]="--agents 2 --algorithm ddql"
+    [ddql_n3]="--agents 3 --algorithm ddql"
+    [ddql_n4]="--agents 4 --algorithm ddql"
+    [dueling_n1]="--agents 1 --algorithm dueling"
+    [dueling_n3]="--agents 3 --algorithm dueling"
+    [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries"
+    [idql_n3]="--agents 3 --algorithm idql"
+)
+# Common to all shipped runs (see docs/RESULTS.md for why they differ from
+# the paper's Table 2 defaults).
+COMMON="${COMMON:---episodes 3000 --threads 2 --seed 0}"
+
+names=("$@")
+[ ${#names[@]} -gt 0 ] || names=(ddql_n3 ddql_n1 ddql_n2 ddql_n4 dueling_n1 dueling_n3 ddql_n3_battery idql_n3)
+for name in "${names[@]}"; do
+    # shellcheck disable=SC2086
+    python -m trainer_export train --map-dir "$MAP" ${ARGS[$name]} $COMMON \
+        --run-dir "$RUNS/$name" --export models --name "$name" --no-progress
+done
