@@ -11,21 +11,22 @@ MAP=maps/ypacarai_14x10
 RUNS="${RUNS:-runs}"
 
 declare -A ARGS=(
-    [ddql_n1]="--agents 1 --algorithm ddql"
-    [ddql_n2]="--agents 2 --algorithm ddql"
-    [ddql_n3]="--agents 3 --algorithm ddql"
-    [ddql_n4]="--agents 4 --algorithm ddql"
-    [dueling_n1]="--agents 1 --algorithm dueling"
-    [dueling_n3]="--agents 3 --algorithm dueling"
-    [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries"
-    [idql_n3]="--agents 3 --algorithm idql"
+    [ddql_n3]="--agents 3 --algorithm ddql --episodes 3000"
+    [ddql_n1]="--agents 1 --algorithm ddql --episodes 2000"
+    [ddql_n2]="--agents 2 --algorithm ddql --episodes 2000"
+    [ddql_n4]="--agents 4 --algorithm ddql --episodes 2000"
+    [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 2000"
+    [dueling_n3]="--agents 3 --algorithm dueling --episodes 2000"
+    [dueling_n1]="--agents 1 --algorithm dueling --episodes 2000"
+    [idql_n3]="--agents 3 --algorithm idql --episodes 1000"
 )
-# Common to all shipped runs (see docs/RESULTS.md for why they differ from
-# the paper's Table 2 defaults).
-COMMON="${COMMON:---episodes 3000 --threads 2 --seed 0}"
+# Common to all shipped runs. They differ from the paper's Table 2 defaults
+# (hidden 512, lr 1e-4, epsilon over 40 %, target copy every 100 episodes)
+# to fit this project's CPU budget; docs/RESULTS.md says why and what it cost.
+COMMON="${COMMON:---threads 2 --seed 0 --hidden 256 --lr 5e-4 --epsilon-fraction 0.3 --target-sync-episodes 50}"
 
 names=("$@")
-[ ${#names[@]} -gt 0 ] || names=(ddql_n3 ddql_n1 ddql_n2 ddql_n4 dueling_n1 dueling_n3 ddql_n3_battery idql_n3)
+[ ${#names[@]} -gt 0 ] || names=(ddql_n3 ddql_n1 ddql_n2 ddql_n4 ddql_n3_battery dueling_n3 dueling_n1 idql_n3)
 for name in "${names[@]}"; do
     # shellcheck disable=SC2086
     python -m trainer_export train --map-dir "$MAP" ${ARGS[$name]} $COMMON \
