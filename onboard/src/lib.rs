@@ -9,7 +9,12 @@
 pub mod baseline;
 pub mod capacity;
 #[cfg(feature = "std")]
+pub mod golden;
+#[cfg(feature = "std")]
 pub mod map_file;
+#[cfg(feature = "std")]
+pub mod model;
+pub mod policy;
 pub mod world;
 
 /// The wire format the boat speaks, re-exported so tools and the simulator

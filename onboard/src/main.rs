@@ -1,11 +1,13 @@
 //! The `onboard` binary: a thin clap front end over the library.
 //!
 //! Each subcommand turns its flags into validated values, does its work and
-//! prints one clear sentence on failure. Exit codes: 0 success, 2 invalid
-//! input (bad flags, bad key, invalid frame).
+//! prints one clear sentence on failure. Exit codes: 0 success, 1 a model
+//! that fails verification, 2 invalid input (bad flags, key, frame, file).
 
 mod frame_tool;
+mod model_tool;
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -26,12 +28,35 @@ enum Command {
     /// Decode or encode captured radio frames.
     #[command(subcommand)]
     Frame(frame_tool::FrameCommand),
+    /// Print a model's metadata and shapes (after checking the contract).
+    Inspect { model: PathBuf },
+    /// Recompute a model's golden vectors; exit 0 only if every runtime
+    /// reproduces them within the tolerance with the same greedy actions.
+    VerifyModel {
+        model: PathBuf,
+        /// Default: the model's path with the `.golden` extension.
+        #[arg(long)]
+        golden: Option<PathBuf>,
+        /// tract (ONNX Runtime is not built yet); `all` = every runtime built.
+        #[arg(long, default_value = "all")]
+        runtime: String,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Frame(cmd) => frame_tool::run(cmd),
+        Command::Inspect { model } => model_tool::inspect(&model),
+        Command::VerifyModel {
+            model,
+            golden,
+            runtime,
+        } => match model_tool::verify(&model, golden, &runtime) {
+            Ok(true) => Ok(()),
+            Ok(false) => return ExitCode::from(1),
+            Err(e) => Err(e),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
