@@ -77,7 +77,7 @@ struct WorldArgs {
 struct EvaluateArgs {
     #[command(flatten)]
     world: WorldArgs,
-    /// lawnmower, greedy or random.
+    /// lawnmower, greedy, random, or an exported model FILE.onnx.
     #[arg(long)]
     policy: String,
     #[arg(long, default_value_t = 100)]
@@ -115,12 +115,21 @@ fn load(world: &WorldArgs) -> Result<(Arc<onboard::world::Map>, String, EnvConfi
 
 fn evaluate(args: EvaluateArgs) -> Result<(), String> {
     let (map, name, cfg) = load(&args.world)?;
-    let mut policy = policy::baseline(&args.policy).ok_or_else(|| {
-        format!(
-            "unknown --policy {:?}: expected lawnmower, greedy or random",
-            args.policy
+    let mut policy: Box<dyn policy::SimPolicy> = if args.policy.ends_with(".onnx") {
+        let env = firmware_sim::env::Env::new(map.clone(), cfg.clone(), args.seed)
+            .map_err(|e| e.to_string())?;
+        Box::new(
+            policy::ModelPolicy::load(std::path::Path::new(&args.policy), &env)
+                .map_err(|e| format!("--policy {}: {e}", args.policy))?,
         )
-    })?;
+    } else {
+        policy::baseline(&args.policy).ok_or_else(|| {
+            format!(
+                "unknown --policy {:?}: expected lawnmower, greedy, random or a FILE.onnx",
+                args.policy
+            )
+        })?
+    };
     let max_w = cfg.mission_steps;
     let report = eval::evaluate(
         map.clone(),

@@ -111,3 +111,74 @@ pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
         _ => None,
     }
 }
+
+/// An exported model run by tract on the boat's own code path: the
+/// observation (shared or per-boat ego images, as the model's layout says),
+/// the network's Q-values, then the boats' conflict rule.
+#[derive(Debug)]
+pub struct ModelPolicy {
+    name: String,
+    policy: onboard::model::TractPolicy,
+    observation: Vec<f32>,
+    q: Vec<onboard::policy::QRow>,
+}
+
+impl ModelPolicy {
+    /// Loads `path`, checked against the map and fleet size it will run on.
+    pub fn load(
+        path: &std::path::Path,
+        env: &Env,
+    ) -> Result<ModelPolicy, onboard::model::ModelError> {
+        use onboard::policy::Policy;
+        let agents = env.config().agents;
+        let policy = onboard::model::TractPolicy::load(
+            path,
+            Some(onboard::model::Expectations {
+                map: env.map(),
+                agents,
+            }),
+        )?;
+        let observation = vec![0.0; policy.observation_len()];
+        Ok(ModelPolicy {
+            name: path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "model".into()),
+            policy,
+            observation,
+            q: vec![[0.0; 8]; agents],
+        })
+    }
+}
+
+impl SimPolicy for ModelPolicy {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn reset(&mut self, _env: &Env, _seed: u64) {}
+
+    fn act(&mut self, env: &Env, out: &mut [Move]) {
+        use onboard::model::InputLayout;
+        use onboard::policy::Policy;
+        use onboard::world::observation::View;
+        let one = env.observation_len();
+        match self.policy.info().layout {
+            InputLayout::Shared => env.observe(View::Shared, &mut self.observation),
+            InputLayout::PerBoat => {
+                for (i, chunk) in self.observation.chunks_mut(one).enumerate() {
+                    env.observe(View::Ego(i), chunk);
+                }
+            }
+        }
+        if let Err(e) = self.policy.q_values(&self.observation, &mut self.q) {
+            // A model that loaded never fails on a well-sized buffer; if it
+            // does, the boats stay rather than guess.
+            eprintln!("firmware_sim: {e}");
+            out.fill(Move::Stay);
+            return;
+        }
+        let marks = env.marks();
+        onboard::baseline::deconflict(env.map(), &marks[..out.len()], &self.q, out);
+    }
+}

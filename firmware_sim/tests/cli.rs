@@ -101,3 +101,34 @@ fn bad_input_is_one_line_and_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no_such_lake"));
 }
+
+#[test]
+fn evaluate_runs_an_exported_model_with_tract_and_refuses_a_mismatched_one() {
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/ddql_n2.onnx");
+    let out = sim(&[
+        "evaluate",
+        "--agents",
+        "2",
+        "--policy",
+        model,
+        "--episodes",
+        "5",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["policy"], "ddql_n2");
+    assert!(
+        v["r_mean"].as_f64().unwrap() > 0.0,
+        "a trained policy earns reward"
+    );
+    let out = sim(&["evaluate", "--agents", "3", "--policy", model]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("model commands 2 boats, the fleet has 3")
+    );
+}

@@ -40,3 +40,24 @@ def test_shipped_model_keeps_the_contract(model: Path):
     assert header["rollout_count"] >= 256
     got = ort.InferenceSession(str(model), providers=["CPUExecutionProvider"]).run(["q"], {"state": inputs})[0]
     assert np.abs(got - outputs).max() <= CLOSE_ABS
+
+
+@pytest.mark.parametrize("name", ["ddql_n3", "idql_n3"])
+def test_tract_in_the_simulator_and_onnxruntime_in_python_play_the_same_episodes(name):
+    """The same 20 episodes (seed 0) through two runtimes and two front ends:
+    firmware_sim with tract, and the binding with ONNX Runtime."""
+    import os
+    import subprocess
+
+    from trainer_export.evaluate import OnnxPolicy, evaluate
+
+    target = Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
+    sim = os.environ.get("LAKEPATROL_FIRMWARE_SIM", str(target / "debug" / "firmware_sim"))
+    model = REPO / "models" / f"{name}.onnx"
+    out = subprocess.run([sim, "evaluate", "--agents", "3", "--policy", str(model), "--episodes", "20",
+                          "--seed", "0", "--json"], check=True, capture_output=True).stdout
+    rust = json.loads(out)
+    net = OnnxPolicy(str(model))
+    py = evaluate(net, str(REPO / "maps" / "ypacarai_14x10"), 3, 20, 0, view=net.props["input_layout"])
+    assert py["r_mean"] == pytest.approx(rust["r_mean"], abs=1e-4)
+    assert py["mu_mean"] == pytest.approx(rust["mu_mean"], abs=1e-4)
