@@ -6,8 +6,6 @@
 //! context: either an earlier frame of the same sender on the command line
 //! (a Hello, or any long-form frame), or `--seq-hint`.
 
-use std::fmt::Write as _;
-
 use clap::Subcommand;
 use protocol::frame::{self, Header, SeqForm};
 use protocol::{FleetKey, MAX_BOATS, MAX_FRAME_LEN, Message, PROTOCOL_VERSION, Receiver};
@@ -186,9 +184,5 @@ fn encode(key: &FleetKey, json: &str) -> Result<String, String> {
     {
         return Err(format!("\"length\": {length} but the frame is {n} bytes"));
     }
-    let mut text = String::with_capacity(2 * n);
-    for b in &out[..n] {
-        let _ = write!(text, "{b:02x}");
-    }
-    Ok(text)
+    Ok(hex::encode(&out[..n]))
 }
