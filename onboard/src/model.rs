@@ -191,10 +191,6 @@ pub struct Expectations<'a> {
     pub agents: usize,
 }
 
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
 fn get<'a>(props: &'a BTreeMap<String, String>, key: &'static str) -> Result<&'a str, ModelError> {
     props
         .get(key)
@@ -217,6 +213,8 @@ fn number<T: std::str::FromStr>(
 /// state, built once and reused by every call.
 pub struct TractPolicy {
     info: ModelInfo,
+    /// `[1, *info.input_shape()]`, computed once.
+    batch_shape: Vec<usize>,
     state: TypedSimpleState,
 }
 
@@ -238,7 +236,7 @@ pub fn inspect(
         path: path.to_path_buf(),
         error,
     })?;
-    let sha256 = hex(&Sha256::digest(&bytes));
+    let sha256 = hex::encode(Sha256::digest(&bytes));
     let model = tract_onnx::onnx()
         .model_for_read(&mut bytes.as_slice())
         .map_err(|e| ModelError::Onnx(format!("{e:#}")))?;
@@ -303,7 +301,7 @@ pub fn inspect(
     let max_idleness: u32 = number(&props, "max_idleness")?;
     let map_fingerprint = get(&props, "map_fingerprint")?.to_string();
     if let Some(e) = expect {
-        let boat = hex(e.map.fingerprint());
+        let boat = hex::encode(e.map.fingerprint());
         if (rows, cols) != (e.map.rows(), e.map.cols()) {
             return Err(ModelError::GridMismatch {
                 model: (rows, cols),
@@ -360,7 +358,11 @@ impl TractPolicy {
         }
         let plan = typed.into_runnable().map_err(onnx)?;
         let state = TypedSimpleState::new(&plan).map_err(onnx)?;
-        Ok(TractPolicy { info, state })
+        Ok(TractPolicy {
+            info,
+            batch_shape: shape,
+            state,
+        })
     }
 
     pub fn info(&self) -> &ModelInfo {
@@ -395,9 +397,7 @@ impl Policy for TractPolicy {
                 found: q.len(),
             });
         }
-        let mut shape = vec![1usize];
-        shape.extend(self.info.input_shape());
-        let input = Tensor::from_shape(&shape, observation)
+        let input = Tensor::from_shape(&self.batch_shape, observation)
             .map_err(|e| ModelError::Inference(format!("{e:#}")))?;
         let outputs = self
             .state

@@ -65,18 +65,16 @@ pub enum Move {
 }
 
 impl Move {
-    /// All nine codes, in code order.
-    pub const ALL: [Move; 9] = [
-        Move::N,
-        Move::NE,
-        Move::E,
-        Move::SE,
-        Move::S,
-        Move::SW,
-        Move::W,
-        Move::NW,
-        Move::Stay,
-    ];
+    /// All nine codes, in code order: the eight actions, then `Stay`.
+    pub const ALL: [Move; 9] = {
+        let mut all = [Move::Stay; 9];
+        let mut i = 0;
+        while i < Self::ACTIONS.len() {
+            all[i] = Self::ACTIONS[i];
+            i += 1;
+        }
+        all
+    };
 
     /// The eight moves a boat can be commanded, in action order (the index
     /// of a move here is the policy network's output index).

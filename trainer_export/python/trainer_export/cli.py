@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
                 net = OnnxPolicy(ns.model)
                 p = net.props
                 training = json.loads(p["training"])
-                map_dir = ns.map_dir or str(Path(__file__).resolve().parents[3] / "maps" / p["map_name"])
+                map_dir = ns.map_dir or net.repo_map_dir()
                 agents, view, steps = int(p["agents"]), p["input_layout"], int(p["max_idleness"])
                 batteries = training.get("batteries", False) if ns.batteries is None else ns.batteries
             else:
@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
                 net = OnnxPolicy(path)
                 p = net.props
                 training = json.loads(p["training"])
-                map_dir = str(Path(__file__).resolve().parents[3] / "maps" / p["map_name"])
+                map_dir = net.repo_map_dir()
                 batteries = training.get("batteries", False) if ns.batteries is None else ns.batteries
                 r = evaluate(net, map_dir, int(p["agents"]), ns.episodes, ns.seed, batteries=batteries,
                              view=p["input_layout"], mission_steps=int(p["max_idleness"]))

@@ -24,6 +24,12 @@ class OnnxPolicy(torch.nn.Module):
     def forward(self, state: torch.Tensor) -> torch.Tensor:
         return torch.from_numpy(self.session.run(["q"], {"state": state.numpy()})[0])
 
+    def repo_map_dir(self) -> str:
+        """The model's map folder in this repository (``maps/<map_name>``)."""
+        from pathlib import Path
+
+        return str(Path(__file__).resolve().parents[3] / "maps" / self.props["map_name"])
+
 
 def evaluate(net: torch.nn.Module, map_dir: str, agents: int, episodes: int = 100, seed: int = 0,
              batteries: bool = False, view: str = "shared", mission_steps: int = 30,

@@ -20,10 +20,6 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
 /// Loads a map folder; returns its description as a dict (name, rows,
 /// cols, water_cells, fingerprint, deploy).
 #[pyfunction]
@@ -34,7 +30,7 @@ fn map_info<'py>(py: Python<'py>, map_dir: &str) -> PyResult<Bound<'py, PyDict>>
     d.set_item("rows", file.map.rows())?;
     d.set_item("cols", file.map.cols())?;
     d.set_item("water_cells", file.map.water_count())?;
-    d.set_item("fingerprint", hex(file.map.fingerprint()))?;
+    d.set_item("fingerprint", hex::encode(file.map.fingerprint()))?;
     let deploy: Vec<(u8, u8)> = file
         .map
         .deploy_cells()
@@ -139,7 +135,7 @@ impl PyBatchEnv {
 
     #[getter]
     fn map_fingerprint(&self) -> String {
-        hex(self.map.fingerprint())
+        hex::encode(self.map.fingerprint())
     }
 
     /// Every environment's current observation.
