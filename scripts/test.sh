@@ -12,13 +12,14 @@ cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
 
-# Debian packages the checks need, installed only if missing.
-apt_packages=(python3 python3-venv python3-pip)
+# Debian packages the checks need, installed only if missing: Python for
+# the trainer; the aarch64 cross toolchain and qemu for the Raspberry Pi build.
+apt_packages=(python3 python3-venv python3-pip gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user-static)
 missing=()
 for p in "${apt_packages[@]}"; do
     dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
 done
-if ((${#missing[@]})) && ! python3 -m venv --help >/dev/null 2>&1; then
+if ((${#missing[@]})); then
     step "apt: ${missing[*]}"
     sudo_cmd=""
     [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
@@ -32,8 +33,17 @@ if ! command -v rustup >/dev/null 2>&1; then
     exit 1
 fi
 rustup component add rustfmt clippy
-rustup target add thumbv7em-none-eabihf
+rustup target add thumbv7em-none-eabihf aarch64-unknown-linux-gnu
 cargo install cargo-fuzz --version 0.13.2 --locked
+
+step "Python venv (torch, onnx, onnxruntime, maturin)"
+venv="${LAKEPATROL_VENV:-$PWD/.venv}"
+[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+"$venv/bin/python" -m pip install -q --upgrade pip
+"$venv/bin/python" -m pip install -q -r trainer_export/requirements.txt
+# ONNX Runtime for `onboard --features ort` comes from the wheel just installed.
+ORT_DYLIB_PATH="$("$venv/bin/python" -c 'import glob, os, onnxruntime; print(sorted(glob.glob(os.path.join(os.path.dirname(onnxruntime.__file__), "capi", "libonnxruntime.so.*")))[-1])')"
+export ORT_DYLIB_PATH
 
 step "format"
 cargo fmt --all --check
@@ -41,19 +51,36 @@ cargo fmt --all --check
 
 step "clippy"
 cargo clippy --workspace --all-targets --locked -- -D warnings
+cargo clippy -p onboard --all-targets --features ort --locked -- -D warnings
 
 step "tests"
 cargo test --workspace --locked
+cargo test -p onboard --features ort --locked --test model
+
+step "aarch64 (Raspberry Pi 4): cross build, every model verified under qemu as a Cortex-A72"
+target_dir="${CARGO_TARGET_DIR:-$PWD/target}"
+cargo build --locked -p onboard --profile boat --target aarch64-unknown-linux-gnu
+pi_onboard="$target_dir/aarch64-unknown-linux-gnu/boat/onboard"
+x86_onboard="$target_dir/debug/onboard"
+ls -l "$pi_onboard"
+compare_dir="$(mktemp -d)"
+trap 'rm -rf "$compare_dir"' EXIT
+for model in models/*.onnx; do
+    name="$(basename "$model" .onnx)"
+    # The Pi's tract against PyTorch's golden vectors, ...
+    cargo run --quiet --locked -p onboard --profile boat --target aarch64-unknown-linux-gnu -- \
+        verify-model "$model" --runtime tract
+    # ... and against x86_64 tract's outputs on the same inputs.
+    "$x86_onboard" verify-model "$model" --runtime tract --write-golden "$compare_dir/$name.x86_64.golden" >/dev/null
+    cargo run --quiet --locked -p onboard --profile boat --target aarch64-unknown-linux-gnu -- \
+        verify-model "$model" --runtime tract --golden "$compare_dir/$name.x86_64.golden" | sed 's/^tract:/tract aarch64 vs x86_64:/'
+done
 
 step "no_std builds (thumbv7em-none-eabihf, no allocator)"
 cargo build --locked -p protocol --target thumbv7em-none-eabihf
 cargo build --locked -p onboard --no-default-features --target thumbv7em-none-eabihf
 
-step "trainer: Python venv, binding, tests"
-venv="${LAKEPATROL_VENV:-$PWD/.venv}"
-[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
-"$venv/bin/python" -m pip install -q --upgrade pip
-"$venv/bin/python" -m pip install -q -r trainer_export/requirements.txt
+step "trainer: binding, tests"
 (cd trainer_export && VIRTUAL_ENV="$venv" PATH="$venv/bin:$PATH" maturin develop --release --locked -q)
 LAKEPATROL_FIRMWARE_SIM="${CARGO_TARGET_DIR:-$PWD/target}/debug/firmware_sim" \
     "$venv/bin/python" -m pytest -q trainer_export/tests

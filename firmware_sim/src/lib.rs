@@ -5,7 +5,9 @@
 
 pub mod batch;
 pub mod bench;
+pub mod channel;
 pub mod env;
 pub mod eval;
+pub mod mission;
 pub mod plot;
 pub mod policy;

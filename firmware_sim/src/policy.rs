@@ -2,6 +2,7 @@
 //! greedy) and uniformly random legal moves.
 
 use onboard::baseline::{LawnMower, greedy_moves};
+use onboard::pilot::{Decision, FallbackKind, Pilot, Situation};
 use protocol::Move;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -112,15 +113,15 @@ pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
     }
 }
 
-/// An exported model run by tract on the boat's own code path: the
-/// observation (shared or per-boat ego images, as the model's layout says),
-/// the network's Q-values, then the boats' conflict rule.
+/// An exported model run by tract on the boat's own code path
+/// ([`onboard::pilot::Pilot`]): the observation its layout asks for (one
+/// shared image or one ego image per boat), the network's Q-values, then
+/// the boats' conflict rule.
 #[derive(Debug)]
 pub struct ModelPolicy {
     name: String,
-    policy: onboard::model::TractPolicy,
-    observation: Vec<f32>,
-    q: Vec<onboard::policy::QRow>,
+    pilot: Pilot<onboard::model::TractPolicy>,
+    scratch: Vec<f32>,
 }
 
 impl ModelPolicy {
@@ -129,24 +130,22 @@ impl ModelPolicy {
         path: &std::path::Path,
         env: &Env,
     ) -> Result<ModelPolicy, onboard::model::ModelError> {
-        use onboard::policy::Policy;
-        let agents = env.config().agents;
-        let policy = onboard::model::TractPolicy::load(
+        let network = onboard::model::TractPolicy::load(
             path,
             Some(onboard::model::Expectations {
                 map: env.map(),
-                agents,
+                agents: env.config().agents,
             }),
         )?;
-        let observation = vec![0.0; policy.observation_len()];
+        let pilot = Pilot::network(network, FallbackKind::Greedy);
+        let scratch = vec![0.0; pilot.scratch_len(env.map())];
         Ok(ModelPolicy {
             name: path
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "model".into()),
-            policy,
-            observation,
-            q: vec![[0.0; 8]; agents],
+            pilot,
+            scratch,
         })
     }
 }
@@ -159,26 +158,22 @@ impl SimPolicy for ModelPolicy {
     fn reset(&mut self, _env: &Env, _seed: u64) {}
 
     fn act(&mut self, env: &Env, out: &mut [Move]) {
-        use onboard::model::InputLayout;
-        use onboard::policy::Policy;
-        use onboard::world::observation::View;
-        let one = env.observation_len();
-        match self.policy.info().layout {
-            InputLayout::Shared => env.observe(View::Shared, &mut self.observation),
-            InputLayout::PerBoat => {
-                for (i, chunk) in self.observation.chunks_mut(one).enumerate() {
-                    env.observe(View::Ego(i), chunk);
-                }
-            }
-        }
-        if let Err(e) = self.policy.q_values(&self.observation, &mut self.q) {
-            // A model that loaded never fails on a well-sized buffer; if it
-            // does, the boats stay rather than guess.
-            eprintln!("firmware_sim: {e}");
-            out.fill(Move::Stay);
-            return;
-        }
         let marks = env.marks();
-        onboard::baseline::deconflict(env.map(), &marks[..out.len()], &self.q, out);
+        let situation = Situation {
+            map: env.map(),
+            visits: env.visits(),
+            t: env.t(),
+            boats: &marks[..out.len()],
+            avoid: None,
+        };
+        match self.pilot.decide(&situation, &mut self.scratch, out) {
+            Decision::Network => {}
+            // A model that loaded never fails on a well-sized buffer; if it
+            // does, that step is the fallback's, as on the boat, and said.
+            Decision::NetworkFailed { fallback, error } => {
+                eprintln!("firmware_sim: {error}; step decided by {}", fallback.name());
+            }
+            Decision::Fallback(_) => {}
+        }
     }
 }

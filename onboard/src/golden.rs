@@ -4,10 +4,10 @@
 use std::fmt;
 use std::path::Path;
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// The JSON header of a golden file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 pub struct GoldenHeader {
     pub format: String,
     pub version: u32,
@@ -114,6 +114,21 @@ impl Golden {
             outputs: outputs.to_vec(),
             header,
         })
+    }
+
+    /// The file's bytes: magic, header length, JSON header, inputs, outputs.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        // Serialising a struct of strings and numbers cannot fail.
+        let header = serde_json::to_vec(&self.header).unwrap_or_default();
+        let mut out =
+            Vec::with_capacity(12 + header.len() + 4 * (self.inputs.len() + self.outputs.len()));
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&(header.len() as u32).to_le_bytes());
+        out.extend_from_slice(&header);
+        for v in self.inputs.iter().chain(&self.outputs) {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out
     }
 
     /// Values of one input sample.

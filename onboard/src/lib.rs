@@ -6,14 +6,19 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 
+pub mod agent;
 pub mod baseline;
 pub mod capacity;
+pub mod fleet;
 #[cfg(feature = "std")]
 pub mod golden;
 #[cfg(feature = "std")]
 pub mod map_file;
 #[cfg(feature = "std")]
 pub mod model;
+#[cfg(feature = "ort")]
+pub mod ort_runtime;
+pub mod pilot;
 pub mod policy;
 pub mod world;
 

@@ -37,9 +37,14 @@ enum Command {
         /// Default: the model's path with the `.golden` extension.
         #[arg(long)]
         golden: Option<PathBuf>,
-        /// tract (ONNX Runtime is not built yet); `all` = every runtime built.
+        /// tract, ort (ONNX Runtime, `ort` feature, library from ORT_DYLIB_PATH)
+        /// or all = every runtime this build has.
         #[arg(long, default_value = "all")]
         runtime: String,
+        /// Also write a golden file with the same inputs and this build's
+        /// tract outputs (to check another machine's build against this one).
+        #[arg(long, value_name = "FILE")]
+        write_golden: Option<PathBuf>,
     },
 }
 
@@ -52,7 +57,8 @@ fn main() -> ExitCode {
             model,
             golden,
             runtime,
-        } => match model_tool::verify(&model, golden, &runtime) {
+            write_golden,
+        } => match model_tool::verify(&model, golden, &runtime, write_golden) {
             Ok(true) => Ok(()),
             Ok(false) => return ExitCode::from(1),
             Err(e) => Err(e),

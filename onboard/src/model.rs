@@ -76,6 +76,8 @@ pub enum ModelError {
     OutputShape(String),
     /// Running the network failed.
     Inference(String),
+    /// A second runtime (ONNX Runtime) could not be started.
+    Runtime(String),
     /// An observation or output buffer of the wrong length.
     BufferLength {
         what: &'static str,
@@ -135,6 +137,7 @@ impl fmt::Display for ModelError {
             ModelError::InputShape(s) => write!(f, "model input: {s}"),
             ModelError::OutputShape(s) => write!(f, "model output: {s}"),
             ModelError::Inference(e) => write!(f, "inference failed: {e}"),
+            ModelError::Runtime(e) => write!(f, "ONNX Runtime: {e}"),
             ModelError::BufferLength {
                 what,
                 expected,
@@ -180,7 +183,11 @@ impl ModelInfo {
     }
 
     pub fn input_len(&self) -> usize {
-        self.input_shape().iter().product()
+        let per_boat = CHANNELS * self.rows * self.cols;
+        match self.layout {
+            InputLayout::Shared => per_boat,
+            InputLayout::PerBoat => self.agents * per_boat,
+        }
     }
 }
 
@@ -213,8 +220,10 @@ fn number<T: std::str::FromStr>(
 /// state, built once and reused by every call.
 pub struct TractPolicy {
     info: ModelInfo,
-    /// `[1, *info.input_shape()]`, computed once.
-    batch_shape: Vec<usize>,
+    /// The batch-1 input tensor, `[1, *info.input_shape()]`, allocated once:
+    /// each call writes the observation into it and hands tract a second
+    /// reference, which tract drops by the end of the run.
+    input: Arc<Tensor>,
     state: TypedSimpleState,
 }
 
@@ -358,11 +367,8 @@ impl TractPolicy {
         }
         let plan = typed.into_runnable().map_err(onnx)?;
         let state = TypedSimpleState::new(&plan).map_err(onnx)?;
-        Ok(TractPolicy {
-            info,
-            batch_shape: shape,
-            state,
-        })
+        let input = Arc::new(Tensor::zero::<f32>(&shape).map_err(onnx)?);
+        Ok(TractPolicy { info, input, state })
     }
 
     pub fn info(&self) -> &ModelInfo {
@@ -397,12 +403,23 @@ impl Policy for TractPolicy {
                 found: q.len(),
             });
         }
-        let input = Tensor::from_shape(&self.batch_shape, observation)
-            .map_err(|e| ModelError::Inference(format!("{e:#}")))?;
+        let inference = |e: TractError| ModelError::Inference(format!("{e:#}"));
+        // Exclusive again once tract has dropped the previous run's values;
+        // if tract ever kept a reference, a fresh tensor keeps us correct.
+        if Arc::get_mut(&mut self.input).is_none() {
+            self.input = Arc::new(self.input.as_ref().clone());
+        }
+        if let Some(tensor) = Arc::get_mut(&mut self.input) {
+            let mut plain = tensor.try_as_plain_ram_mut().map_err(inference)?;
+            plain
+                .as_slice_mut::<f32>()
+                .map_err(inference)?
+                .copy_from_slice(observation);
+        }
         let outputs = self
             .state
-            .run(tvec!(input.into()))
-            .map_err(|e| ModelError::Inference(format!("{e:#}")))?;
+            .run(tvec!(TValue::from_const(self.input.clone())))
+            .map_err(inference)?;
         let plain = outputs[0]
             .try_as_plain_ram()
             .map_err(|e| ModelError::Inference(format!("{e:#}")))?;

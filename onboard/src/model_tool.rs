@@ -96,7 +96,34 @@ pub fn compare(
     Ok(v)
 }
 
-pub fn verify(path: &Path, golden_path: Option<PathBuf>, runtime: &str) -> Result<bool, String> {
+/// The golden inputs with this runtime's outputs in place of the
+/// reference's: a golden file another machine can be checked against (the
+/// aarch64 build against the x86_64 one).
+fn write_outputs(golden: &Golden, policy: &mut TractPolicy, to: &Path) -> Result<(), String> {
+    let agents = policy.agents();
+    let mut q = vec![[0.0f32; 8]; agents];
+    let mut mine = golden.clone();
+    let n_in = golden.input_len();
+    for (k, out) in mine.outputs.chunks_exact_mut(agents * 8).enumerate() {
+        policy
+            .q_values(&golden.inputs[k * n_in..(k + 1) * n_in], &mut q)
+            .map_err(|e| e.to_string())?;
+        out.copy_from_slice(q.as_flattened());
+    }
+    mine.header.producer = format!(
+        "onboard {} tract {}",
+        env!("CARGO_PKG_VERSION"),
+        std::env::consts::ARCH
+    );
+    std::fs::write(to, mine.to_bytes()).map_err(|e| format!("{}: {e}", to.display()))
+}
+
+pub fn verify(
+    path: &Path,
+    golden_path: Option<PathBuf>,
+    runtime: &str,
+    write_golden: Option<PathBuf>,
+) -> Result<bool, String> {
     let golden_path = golden_path.unwrap_or_else(|| path.with_extension("golden"));
     let golden =
         Golden::read(&golden_path).map_err(|e| format!("{}: {e}", golden_path.display()))?;
@@ -125,18 +152,29 @@ pub fn verify(path: &Path, golden_path: Option<PathBuf>, runtime: &str) -> Resul
         return Ok(false);
     }
     let runtimes: Vec<&str> = match runtime {
-        "tract" | "all" => vec!["tract"],
-        other => {
-            return Err(format!(
-                "--runtime {other:?}: this build has tract only (ort is not built yet)"
-            ));
+        "tract" => vec!["tract"],
+        "ort" if cfg!(feature = "ort") => vec!["ort"],
+        "all" if cfg!(feature = "ort") => vec!["tract", "ort"],
+        "all" => vec!["tract"],
+        "ort" => {
+            return Err(
+                "--runtime ort: this onboard was built without the `ort` feature".to_string(),
+            );
         }
+        other => return Err(format!("--runtime {other:?}: expected tract, ort or all")),
     };
+    if let Some(to) = write_golden {
+        write_outputs(&golden, &mut policy, &to)?;
+        println!("tract outputs written to {}", to.display());
+    }
     let mut all = true;
     for name in runtimes {
-        let v = compare(&golden, info.agents, |obs, q| {
-            policy.q_values(obs, q).map_err(|e| e.to_string())
-        })?;
+        let v = match name {
+            "tract" => compare(&golden, info.agents, |obs, q| {
+                policy.q_values(obs, q).map_err(|e| e.to_string())
+            })?,
+            _ => ort_verdict(path, &info, &golden)?,
+        };
         let pass = v.pass();
         all &= pass;
         println!(
@@ -151,4 +189,25 @@ pub fn verify(path: &Path, golden_path: Option<PathBuf>, runtime: &str) -> Resul
         );
     }
     Ok(all)
+}
+
+#[cfg(feature = "ort")]
+fn ort_verdict(
+    path: &Path,
+    info: &onboard::model::ModelInfo,
+    golden: &Golden,
+) -> Result<Verdict, String> {
+    let mut ort = onboard::ort_runtime::OrtPolicy::load(path, info).map_err(|e| e.to_string())?;
+    compare(golden, info.agents, |obs, q| {
+        ort.q_values(obs, q).map_err(|e| e.to_string())
+    })
+}
+
+#[cfg(not(feature = "ort"))]
+fn ort_verdict(
+    _path: &Path,
+    _info: &onboard::model::ModelInfo,
+    _golden: &Golden,
+) -> Result<Verdict, String> {
+    Err("--runtime ort: this onboard was built without the `ort` feature".to_string())
 }

@@ -214,3 +214,107 @@ fn golden_files_are_parsed_strictly() {
         Err(GoldenError::Truncated)
     ));
 }
+
+#[test]
+fn write_golden_gives_a_file_this_build_reproduces_exactly() {
+    let m = model("dueling_n3");
+    let written = tmp("dueling_n3.tract.golden");
+    let out = onboard(&[
+        "verify-model",
+        m.to_str().unwrap(),
+        "--runtime",
+        "tract",
+        "--write-golden",
+        written.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let g = Golden::read(&written).unwrap();
+    let reference = Golden::read(&m.with_extension("golden")).unwrap();
+    assert_eq!(g.inputs, reference.inputs);
+    assert_eq!(g.header.model_sha256, reference.header.model_sha256);
+    assert!(g.header.producer.contains("tract"));
+    let out = onboard(&[
+        "verify-model",
+        m.to_str().unwrap(),
+        "--runtime",
+        "tract",
+        "--golden",
+        written.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("max abs err 0.00e0"), "{text}");
+}
+
+#[cfg(feature = "ort")]
+#[test]
+fn onnx_runtime_reproduces_every_shipped_model() {
+    assert!(
+        std::env::var_os("ORT_DYLIB_PATH").is_some(),
+        "set ORT_DYLIB_PATH to the onnxruntime wheel's libonnxruntime.so.* (scripts/test.sh does)"
+    );
+    for m in models() {
+        let out = onboard(&["verify-model", m.to_str().unwrap(), "--runtime", "all"]);
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{}: {text}", m.display());
+        assert!(
+            text.contains("tract:")
+                && text
+                    .lines()
+                    .any(|l| l.starts_with("ort:") && l.ends_with("PASS")),
+            "{text}"
+        );
+    }
+    // ONNX Runtime against a perturbed golden file fails too.
+    let bytes = std::fs::read(model("ddql_n2").with_extension("golden")).unwrap();
+    let mut perturbed = bytes.clone();
+    let at = perturbed.len() - 4;
+    let v = f32::from_le_bytes(perturbed[at..].try_into().unwrap()) - 0.01;
+    perturbed[at..].copy_from_slice(&v.to_le_bytes());
+    let path = tmp("perturbed-ort.golden");
+    std::fs::write(&path, perturbed).unwrap();
+    let out = onboard(&[
+        "verify-model",
+        model("ddql_n2").to_str().unwrap(),
+        "--runtime",
+        "ort",
+        "--golden",
+        path.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("ort:"));
+}
+
+#[cfg(feature = "ort")]
+#[test]
+fn a_missing_onnx_runtime_library_is_a_clear_error() {
+    let out = Command::new(env!("CARGO_BIN_EXE_onboard"))
+        .args([
+            "verify-model",
+            model("ddql_n1").to_str().unwrap(),
+            "--runtime",
+            "ort",
+        ])
+        .env("ORT_DYLIB_PATH", "/nonexistent/libonnxruntime.so")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("ORT_DYLIB_PATH=/nonexistent/libonnxruntime.so is not a file"),
+        "{err}"
+    );
+}
+
+#[cfg(not(feature = "ort"))]
+#[test]
+fn without_the_ort_feature_runtime_ort_is_refused() {
+    let out = onboard(&[
+        "verify-model",
+        model("ddql_n1").to_str().unwrap(),
+        "--runtime",
+        "ort",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("without the `ort` feature"));
+}

@@ -554,7 +554,7 @@ mod paths_and_baselines {
     }
 
     #[test]
-    fn deconflict_never_swaps_never_enters_a_dead_boat_and_skips_illegal_moves() {
+    fn deconflict_never_follows_never_enters_a_dead_boat_and_skips_illegal_moves() {
         let map = small();
         let boats = [
             BoatMark {
@@ -571,8 +571,8 @@ mod paths_and_baselines {
             },
         ];
         // Boat 0's best is N (land), then E (boat 1's cell, undecided), then S.
-        // Boat 1's best is W (a swap with boat 0? no: boat 0 went S), then
-        // SE (the dead boat), then E.
+        // Boat 1's best is SE (the dead boat), then W (boat 0's cell: boat 0
+        // leaves it, but a boat never follows another in), then E.
         let scores = [
             prefer(&[Move::N, Move::E, Move::S]),
             prefer(&[Move::SE, Move::W, Move::E]),
@@ -580,7 +580,7 @@ mod paths_and_baselines {
         ];
         let mut out = [Move::Stay; 3];
         deconflict(&map, &boats, &scores, &mut out);
-        assert_eq!(out, [Move::S, Move::W, Move::Stay]);
+        assert_eq!(out, [Move::S, Move::E, Move::Stay]);
         // A boat whose only allowed targets are blocked stays; NaN is never chosen.
         let scores = [[f32::NAN; 8], prefer(&[Move::W])];
         let mut out = [Move::N; 2];

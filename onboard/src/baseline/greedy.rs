@@ -12,12 +12,14 @@ use crate::world::{BoatMark, Map, VisitState};
 ///
 /// Boats decide in id order. Boat `i` takes its best-scoring legal move
 /// (ties: lowest action index) among those that cannot collide with what is
-/// already known: not a target claimed by a lower id, not a swap with a
-/// lower id, not the cell of a lower id that stays, not the cell of a dead
-/// boat, not the cell of a boat still to decide (it may fail to leave). So a
-/// lower id keeps its choice and a higher id takes its next-best allowed
-/// move (the paper's "second highest Q-value"). A boat with no allowed move,
-/// and a dead boat, stays (`Move::Stay`). NaN scores are never chosen.
+/// already known: not a target claimed by a lower id, and not the current
+/// cell of any other boat — a boat never follows another into the cell it
+/// is leaving (if the leader does not leave, because its move failed or its
+/// view of the fleet differs, the follower would hit it; this also rules
+/// out swaps). So a lower id keeps its choice and a higher id takes its
+/// next-best allowed move (the paper's "second highest Q-value"). A boat
+/// with no allowed move, and a dead boat, stays (`Move::Stay`). NaN scores
+/// are never chosen.
 ///
 /// `boats`, `scores` and `out` have one entry per boat (extra entries of
 /// the longer ones are ignored).
@@ -39,16 +41,11 @@ pub fn deconflict(map: &Map, boats: &[BoatMark], scores: &[[f32; 8]], out: &mut 
                     return false;
                 }
                 let other = &boats[j];
-                if other.dead {
-                    return to == other.cell;
+                if to == other.cell {
+                    return true;
                 }
-                if j < i {
-                    let decided_to = other.cell.moved(out[j]).unwrap_or(other.cell);
-                    let swap = decided_to == here && to == other.cell;
-                    to == decided_to || swap
-                } else {
-                    to == other.cell
-                }
+                // A lower id's decided target (a dead boat has no target).
+                j < i && !other.dead && to == other.cell.moved(out[j]).unwrap_or(other.cell)
             });
             let value = scores[i][a];
             if blocked || value.is_nan() {
@@ -64,16 +61,30 @@ pub fn deconflict(map: &Map, boats: &[BoatMark], scores: &[[f32; 8]], out: &mut 
     }
 }
 
-/// The greedy baseline: [`deconflict`] with each move scored by its
-/// immediate reward ([`travel_reward`]).
-pub fn greedy_moves(map: &Map, visits: &VisitState, t: u32, boats: &[BoatMark], out: &mut [Move]) {
-    let mut scores = [[f32::NAN; 8]; crate::capacity::MAX_BOATS];
+/// The greedy score of every boat's moves: the immediate reward
+/// ([`travel_reward`]) of each legal move, NaN for a move off the water.
+pub fn greedy_scores(
+    map: &Map,
+    visits: &VisitState,
+    t: u32,
+    boats: &[BoatMark],
+    scores: &mut [[f32; 8]],
+) {
     for (score, boat) in scores.iter_mut().zip(boats) {
+        *score = [f32::NAN; 8];
         for (a, m) in Move::ACTIONS.into_iter().enumerate() {
             if let Some(index) = map.target(boat.cell, m).and_then(|c| map.index(c)) {
                 score[a] = travel_reward(map, visits, index, t, m);
             }
         }
     }
-    deconflict(map, boats, &scores[..boats.len().min(scores.len())], out);
+}
+
+/// The greedy baseline: [`deconflict`] with each move scored by its
+/// immediate reward ([`greedy_scores`]).
+pub fn greedy_moves(map: &Map, visits: &VisitState, t: u32, boats: &[BoatMark], out: &mut [Move]) {
+    let mut scores = [[f32::NAN; 8]; crate::capacity::MAX_BOATS];
+    let n = boats.len().min(scores.len());
+    greedy_scores(map, visits, t, &boats[..n], &mut scores[..n]);
+    deconflict(map, boats, &scores[..n], out);
 }

@@ -5,5 +5,5 @@
 mod greedy;
 mod lawnmower;
 
-pub use greedy::{deconflict, greedy_moves};
+pub use greedy::{deconflict, greedy_moves, greedy_scores};
 pub use lawnmower::LawnMower;

@@ -87,8 +87,10 @@ impl VisitState {
     }
 
     /// A boat sampled the cell at step `t`: W resets, importance drops.
+    /// Visits may arrive out of order (a boat learns of them by radio): the
+    /// later last visit wins, and the caller counts each (boat, step) once.
     pub fn visit(&mut self, index: usize, t: u32) {
-        self.last_visit[index] = t as i32;
+        self.last_visit[index] = self.last_visit[index].max(t as i32);
         self.visits[index] = self.visits[index].saturating_add(1);
     }
 

@@ -1,0 +1,211 @@
+//! Missions of real agents on the channel model: a perfect channel
+//! reproduces the centralized simulator step for step; hostile frames
+//! never change a view; lossy channels keep the fleet patrolling safely;
+//! dead boats become obstacles.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use firmware_sim::channel::ChannelSpec;
+use firmware_sim::mission::{MissionSpec, PolicySpec, run_centralized, run_inprocess};
+use onboard::map_file;
+use onboard::pilot::FallbackKind;
+use onboard::world::Map;
+
+fn map14() -> Arc<Map> {
+    Arc::from(
+        map_file::load(&map_file::repo_maps_dir().join("ypacarai_14x10"))
+            .unwrap()
+            .map,
+    )
+}
+
+fn model(name: &str) -> PolicySpec {
+    PolicySpec::Model(Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../models/{name}.onnx")))
+}
+
+#[test]
+fn a_perfect_channel_reproduces_the_centralized_trajectory_step_for_step() {
+    let map = map14();
+    let cases = [
+        (3, model("ddql_n3"), false),
+        (2, model("ddql_n2"), false),
+        (3, model("idql_n3"), false),
+        (3, model("ddql_n3_battery"), true),
+        (4, PolicySpec::Baseline(FallbackKind::Greedy), false),
+        (3, PolicySpec::Baseline(FallbackKind::LawnMower), true),
+    ];
+    for (agents, policy, batteries) in cases {
+        for seed in [1u64, 7] {
+            let mut spec = MissionSpec::new(agents, policy.clone(), seed);
+            spec.batteries = batteries;
+            let central = run_centralized(map.clone(), &spec).unwrap();
+            let fleet = run_inprocess(map.clone(), &spec).unwrap();
+            let what = format!(
+                "{} N={agents} seed {seed} batteries {batteries}",
+                policy.name()
+            );
+            assert_eq!(fleet.trajectories, central.trajectories, "{what}");
+            assert_eq!(fleet.reward, central.reward, "{what}");
+            assert_eq!(fleet.view_divergence, 0.0, "{what}");
+            assert_eq!(fleet.collisions_stale_view, 0, "{what}");
+            for b in &fleet.boats {
+                assert_eq!(b.decisions_with_silent_peers, 0, "{what}");
+                assert_eq!(
+                    b.rejected_bad_mic + b.rejected_replayed + b.rejected_other,
+                    0
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn forged_replayed_and_corrupted_frames_are_rejected_and_change_no_view() {
+    let map = map14();
+    let mut clean = MissionSpec::new(3, model("ddql_n3"), 5);
+    clean.channel = ChannelSpec::perfect(9);
+    let reference = run_inprocess(map.clone(), &clean).unwrap();
+    let mut hostile = clean.clone();
+    hostile.channel = ChannelSpec::parse("attack:1", 9).unwrap();
+    let attacked = run_inprocess(map.clone(), &hostile).unwrap();
+    let c = &attacked.channel_stats;
+    assert!(c.forged_injected > 50 && c.replays_injected > 50, "{c:?}");
+    let mic: u32 = attacked.boats.iter().map(|b| b.rejected_bad_mic).sum();
+    let replayed: u32 = attacked
+        .boats
+        .iter()
+        .map(|b| b.rejected_replayed + b.rejected_stale)
+        .sum();
+    // Every injected frame reaches the two boats other than the one it was
+    // made from (that one drops it as its own).
+    assert_eq!(
+        u64::from(mic),
+        2 * c.forged_injected,
+        "{:?}",
+        attacked.boats
+    );
+    assert_eq!(
+        u64::from(replayed),
+        2 * c.replays_injected,
+        "{:?}",
+        attacked.boats
+    );
+    assert_eq!(attacked.trajectories, reference.trajectories);
+    assert_eq!(attacked.view_divergence, 0.0);
+
+    // Bit flips: every corrupted copy fails its MIC; none is merged.
+    let mut noisy = clean.clone();
+    noisy.channel = ChannelSpec::parse("corrupt:0.3", 9).unwrap();
+    let r = run_inprocess(map.clone(), &noisy).unwrap();
+    let rejected: u64 = r
+        .boats
+        .iter()
+        .map(|b| u64::from(b.rejected_bad_mic + b.rejected_other))
+        .sum();
+    assert_eq!(rejected, r.channel_stats.corrupted);
+    assert!(r.channel_stats.corrupted > 10);
+}
+
+#[test]
+fn duplicates_and_reordering_count_each_visit_once() {
+    let map = map14();
+    let mut spec = MissionSpec::new(3, model("ddql_n3"), 11);
+    let reference = run_inprocess(map.clone(), &spec).unwrap();
+    spec.channel = ChannelSpec::parse("dup:0.5+delay:2500", 9).unwrap();
+    let r = run_inprocess(map.clone(), &spec).unwrap();
+    assert!(r.channel_stats.duplicated > 10);
+    let replayed: u32 = r.boats.iter().map(|b| b.rejected_replayed).sum();
+    assert!(u64::from(replayed) >= r.channel_stats.duplicated / 2);
+    // Delays stay inside the step, so the views are complete at every deadline.
+    assert_eq!(r.trajectories, reference.trajectories);
+    assert_eq!(r.reward, reference.reward);
+}
+
+#[test]
+fn lossy_channels_keep_patrolling_without_stale_view_collisions() {
+    let map = map14();
+    for channel in ["loss:0.3", "loss:0.5", "burst:0.1:0.3", "partition:0:5-12"] {
+        for seed in 0..4u64 {
+            let mut spec = MissionSpec::new(3, model("ddql_n3"), seed);
+            spec.channel = ChannelSpec::parse(channel, 9).unwrap();
+            let r = run_inprocess(map.clone(), &spec).unwrap();
+            eprintln!(
+                "{channel} seed {seed}: R {} collisions {} (stale {}, failure {}) illegal {} divergence {:.2} careful {:?}",
+                r.reward,
+                r.collisions,
+                r.collisions_stale_view,
+                r.collisions_movement_failure,
+                r.illegal,
+                r.view_divergence,
+                r.boats
+                    .iter()
+                    .map(|b| b.careful_decisions)
+                    .collect::<Vec<_>>()
+            );
+            assert_eq!(
+                r.collisions_stale_view, 0,
+                "{channel} seed {seed}: {:?}",
+                r.log
+            );
+            assert!(r.reward > 0.0, "{channel} seed {seed}");
+            assert!(r.boats.iter().all(|b| b.decisions == 30));
+        }
+    }
+}
+
+#[test]
+fn dead_boats_stop_and_are_obstacles_in_every_view() {
+    // The paper's Fig. 19: 100 / 85 / 70 % for three boats.
+    let map = map14();
+    let mut spec = MissionSpec::new(3, model("ddql_n3_battery"), 3);
+    spec.batteries = true;
+    spec.charges = Some(vec![1.0, 0.85, 0.70]);
+    spec.steps = 30;
+    let r = run_inprocess(map.clone(), &spec).unwrap();
+    // 0.70 · 30 = 21 moves, 0.85 · 30 = 25.
+    assert_eq!(r.boats[2].died_at, Some(21));
+    assert_eq!(r.boats[1].died_at, Some(25));
+    // A full battery lasts the 30-step mission exactly.
+    assert_eq!(r.boats[0].died_at, Some(30));
+    for (i, t) in r.trajectories.iter().enumerate() {
+        if let Some(d) = r.boats[i].died_at {
+            assert!(
+                t[d as usize..].iter().all(|&c| c == t[d as usize]),
+                "boat {i} moved after death"
+            );
+        }
+    }
+    assert!(
+        r.log.iter().any(|l| l.contains("PeerFarewell")),
+        "{:?}",
+        r.log
+    );
+    // The survivor keeps earning after the others stopped.
+    let central = run_centralized(map.clone(), &spec).unwrap();
+    assert_eq!(r.trajectories, central.trajectories);
+    assert!(r.boats[0].reward > 0.0);
+    let moved_late = r.trajectories[0][25..].windows(2).any(|w| w[0] != w[1]);
+    assert!(moved_late, "the survivor patrols after step 25");
+}
+
+#[test]
+fn a_refused_model_patrols_on_the_fallback_and_says_so() {
+    let map = map14();
+    // A model for 2 boats in a fleet of 3.
+    let spec = MissionSpec::new(3, model("ddql_n2"), 2);
+    let r = run_inprocess(map.clone(), &spec).unwrap();
+    assert!(r.boats.iter().all(|b| b.model_refused.is_some()));
+    assert!(
+        r.boats
+            .iter()
+            .all(|b| b.fallback_decisions == 30 && b.network_decisions == 0)
+    );
+    assert!(r.log[0].contains("model refused"), "{:?}", r.log);
+    let lawnmower = run_inprocess(
+        map.clone(),
+        &MissionSpec::new(3, PolicySpec::Baseline(FallbackKind::LawnMower), 2),
+    )
+    .unwrap();
+    assert_eq!(r.trajectories, lawnmower.trajectories);
+}
