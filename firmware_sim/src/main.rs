@@ -8,9 +8,11 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand};
+use firmware_sim::channel::ChannelSpec;
 use firmware_sim::env::{
     DEFAULT_FAILURE_PROBABILITY, DEFAULT_FULL_BATTERY_MOVES, DEFAULT_MISSION_STEPS, EnvConfig,
 };
+use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
 use firmware_sim::{bench, eval, plot, policy};
 use onboard::map_file;
 
@@ -34,6 +36,76 @@ enum Command {
     /// Write the observations of one scripted episode (a cross-check for
     /// other front ends of the environment, e.g. the trainer's binding).
     Rollout(RolloutArgs),
+    /// One mission of real onboard agents over the channel model; prints a
+    /// summary, writes a JSON report and SVG maps into --out.
+    Mission(MissionArgs),
+    /// Missions over loss rates × seeds: a CSV and a retention plot.
+    Sweep(SweepArgs),
+}
+
+#[derive(Args)]
+struct FleetArgs {
+    /// A map folder, or the name of one under maps/.
+    #[arg(long, default_value = "ypacarai_14x10")]
+    map: String,
+    #[arg(long, default_value_t = 3)]
+    agents: usize,
+    /// An exported model FILE.onnx, or lawnmower / greedy.
+    #[arg(long, default_value = "models/ddql_n3.onnx")]
+    policy: String,
+    /// Batteries on.
+    #[arg(long)]
+    battery: bool,
+    /// Initial charges (fractions, one per boat), e.g. 1,0.85,0.7; default:
+    /// the paper's spread, permuted by the seed.
+    #[arg(long, value_delimiter = ',')]
+    charges: Option<Vec<f64>>,
+    #[arg(long, default_value_t = DEFAULT_MISSION_STEPS)]
+    steps: u32,
+    /// LoRa spreading factor (7..=12) for time on air.
+    #[arg(long, default_value_t = 9)]
+    sf: u8,
+    /// inprocess (agents driven directly) or processes (onboard processes
+    /// over loopback UDP).
+    #[arg(long, default_value = "inprocess")]
+    runner: String,
+}
+
+#[derive(Args)]
+struct MissionArgs {
+    #[command(flatten)]
+    fleet: FleetArgs,
+    /// perfect, or impairments joined by +: loss:P, burst:ENTER:LEAVE[:LOSS],
+    /// partition:0,1:FROM-TO, corrupt:P, dup:P, delay:MS, attack:P.
+    #[arg(long, default_value = "perfect")]
+    channel: String,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Folder for mission.json, idleness.svg and visits.svg.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the JSON report instead of the summary.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    #[command(flatten)]
+    fleet: FleetArgs,
+    /// Loss rates (i.i.d. and, with --burst, Gilbert–Elliott of the same
+    /// mean loss).
+    #[arg(long, value_delimiter = ',', default_value = "0,0.1,0.2,0.3,0.4,0.5")]
+    losses: Vec<f64>,
+    /// Seeds 0..SEEDS per point.
+    #[arg(long, default_value_t = 20)]
+    seeds: u64,
+    /// Also sweep bursty loss (mean burst of 1/LEAVE = 3 frames).
+    #[arg(long)]
+    burst: bool,
+    /// Folder for sweep.csv and retention.svg.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -231,12 +303,212 @@ fn rollout(args: RolloutArgs) -> Result<(), String> {
         .map_err(|e| format!("cannot write {}: {e}", args.out.display()))
 }
 
+fn mission_spec(
+    fleet: &FleetArgs,
+    channel: &str,
+    seed: u64,
+) -> Result<(Arc<onboard::world::Map>, MissionSpec), String> {
+    if fleet.runner != "inprocess" {
+        return Err(format!(
+            "--runner {:?}: only inprocess is built yet (processes over loopback UDP is not)",
+            fleet.runner
+        ));
+    }
+    if !(7..=12).contains(&fleet.sf) {
+        return Err(format!(
+            "--sf {}: LoRa spreading factors are 7..=12",
+            fleet.sf
+        ));
+    }
+    let file = map_file::load(&map_file::resolve(&fleet.map)).map_err(|e| e.to_string())?;
+    let policy = PolicySpec::parse(&fleet.policy).map_err(|e| format!("--policy: {e}"))?;
+    let mut spec = MissionSpec::new(fleet.agents, policy, seed);
+    spec.channel = ChannelSpec::parse(channel, fleet.sf).map_err(|e| format!("--channel: {e}"))?;
+    spec.steps = fleet.steps;
+    spec.batteries = fleet.battery || fleet.charges.is_some();
+    spec.charges = fleet.charges.clone();
+    if let Some(c) = &spec.charges
+        && (c.len() != fleet.agents || c.iter().any(|x| !(0.0..=1.0).contains(x)))
+    {
+        return Err(format!(
+            "--charges: need {} fractions in [0, 1], got {c:?}",
+            fleet.agents
+        ));
+    }
+    Ok((Arc::from(file.map), spec))
+}
+
+fn print_summary(r: &MissionReport) {
+    println!(
+        "mission: {} boats, {} steps, policy {}, channel {}, seed {}, batteries {}",
+        r.agents,
+        r.steps,
+        r.policy,
+        r.channel,
+        r.seed,
+        if r.batteries { "on" } else { "off" }
+    );
+    println!(
+        "reward R {:.2}   mu {:.2}   collisions {} (stale view {}, movement failure {}, other {})   illegal moves {}",
+        r.reward,
+        r.mu,
+        r.collisions,
+        r.collisions_stale_view,
+        r.collisions_movement_failure,
+        r.collisions_other,
+        r.illegal
+    );
+    println!(
+        "view divergence {:.3} boats/decision   channel: delivered {}, lost {}, collided {}, corrupted {}, forged {} + replays {} injected",
+        r.view_divergence,
+        r.channel_stats.delivered,
+        r.channel_stats.lost,
+        r.channel_stats.collided,
+        r.channel_stats.corrupted,
+        r.channel_stats.forged_injected,
+        r.channel_stats.replays_injected
+    );
+    println!(
+        "boat  reward  died  frames  bytes  airtime_s  duty_%   accepted  bad_mic  replayed  stale  other  network  fallback  careful"
+    );
+    for b in &r.boats {
+        println!(
+            "{:>4}  {:>6.2}  {:>4}  {:>6}  {:>5}  {:>9.2}  {:>6.3}  {:>8}  {:>7}  {:>8}  {:>5}  {:>5}  {:>7}  {:>8}  {:>7}",
+            b.id,
+            b.reward,
+            b.died_at.map_or("-".to_string(), |d| d.to_string()),
+            b.frames_sent,
+            b.bytes_sent,
+            b.airtime_s,
+            100.0 * b.duty_cycle,
+            b.frames_accepted,
+            b.rejected_bad_mic,
+            b.rejected_replayed,
+            b.rejected_stale,
+            b.rejected_other,
+            b.network_decisions,
+            b.fallback_decisions,
+            b.careful_decisions
+        );
+        if let Some(e) = &b.model_refused {
+            println!("      model refused: {e}");
+        }
+    }
+}
+
+fn run_mission(args: MissionArgs) -> Result<(), String> {
+    let (map, spec) = mission_spec(&args.fleet, &args.channel, args.seed)?;
+    let report = mission::run_inprocess(map.clone(), &spec)?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
+        );
+    } else {
+        print_summary(&report);
+    }
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+        let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
+        let path = dir.join("mission.json");
+        std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))?;
+        let written = plot::write_maps(
+            dir,
+            &map,
+            spec.steps,
+            &report.trajectories,
+            &report.final_idleness,
+            &report.final_visits,
+        )
+        .map_err(|e| format!("--out: {e}"))?;
+        eprintln!("wrote {}", path.display());
+        for p in written {
+            eprintln!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+fn run_sweep(args: SweepArgs) -> Result<(), String> {
+    if args.losses.iter().any(|p| !(0.0..1.0).contains(p)) {
+        return Err(format!("--losses: each in [0, 1), got {:?}", args.losses));
+    }
+    let mut kinds = vec!["iid"];
+    if args.burst {
+        kinds.push("burst");
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("--out: {e}"))?;
+    let mut csv = String::from(
+        "kind,loss,seed,reward,perfect_reward,collisions,stale_view_collisions,movement_failure_collisions,view_divergence\n",
+    );
+    let mut series = Vec::new();
+    let mut perfect = Vec::new();
+    for seed in 0..args.seeds {
+        let (map, spec) = mission_spec(&args.fleet, "perfect", seed)?;
+        perfect.push(mission::run_inprocess(map, &spec)?.reward);
+    }
+    let perfect_mean: f64 =
+        perfect.iter().map(|&r| f64::from(r)).sum::<f64>() / perfect.len().max(1) as f64;
+    println!("kind   loss  mean_reward  retention  collisions  stale_view");
+    for kind in kinds {
+        let mut points = Vec::new();
+        for &loss in &args.losses {
+            let channel = match (kind, loss) {
+                (_, l) if l == 0.0 => "perfect".to_string(),
+                ("iid", l) => format!("loss:{l}"),
+                // Mean loss of a Gilbert–Elliott link (loss 1 when bad) is
+                // enter / (enter + leave); leave = 1/3 gives bursts of 3.
+                (_, l) => {
+                    let leave = 1.0 / 3.0;
+                    format!("burst:{}:{leave}", l * leave / (1.0 - l))
+                }
+            };
+            let (mut sum, mut collisions, mut stale) = (0.0f64, 0u32, 0u32);
+            for seed in 0..args.seeds {
+                let (map, spec) = mission_spec(&args.fleet, &channel, seed)?;
+                let r = mission::run_inprocess(map, &spec)?;
+                sum += f64::from(r.reward);
+                collisions += r.collisions;
+                stale += r.collisions_stale_view;
+                csv.push_str(&format!(
+                    "{kind},{loss},{seed},{},{},{},{},{},{}\n",
+                    r.reward,
+                    perfect[seed as usize],
+                    r.collisions,
+                    r.collisions_stale_view,
+                    r.collisions_movement_failure,
+                    r.view_divergence
+                ));
+            }
+            let mean = sum / args.seeds.max(1) as f64;
+            let retention = if perfect_mean.abs() > f64::EPSILON {
+                mean / perfect_mean
+            } else {
+                0.0
+            };
+            println!(
+                "{kind:<5}  {loss:>4.2}  {mean:>11.2}  {retention:>9.3}  {collisions:>10}  {stale:>10}"
+            );
+            points.push((loss, retention));
+        }
+        series.push((kind.to_string(), points));
+    }
+    let csv_path = args.out.join("sweep.csv");
+    std::fs::write(&csv_path, csv).map_err(|e| format!("{}: {e}", csv_path.display()))?;
+    let svg = args.out.join("retention.svg");
+    plot::write_retention(&svg, &series).map_err(|e| format!("{}: {e}", svg.display()))?;
+    eprintln!("wrote {} and {}", csv_path.display(), svg.display());
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Evaluate(args) => evaluate(args),
         Command::Bench(args) => run_bench(args),
         Command::Rollout(args) => rollout(args),
+        Command::Mission(args) => run_mission(args),
+        Command::Sweep(args) => run_sweep(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

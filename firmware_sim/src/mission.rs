@@ -162,6 +162,11 @@ pub struct MissionReport {
     pub trajectories: Vec<Vec<Cell>>,
     /// Log lines of the agents (`boat i step k: …`).
     pub log: Vec<String>,
+    /// Final idleness W and visit count per cell (row-major), for the maps.
+    #[serde(skip)]
+    pub final_idleness: Vec<u32>,
+    #[serde(skip)]
+    pub final_visits: Vec<u8>,
 }
 
 /// A boat as the simulator presents it to its agent.
@@ -506,6 +511,12 @@ impl Recorder {
             channel_stats: channel,
             trajectories: self.trajectories,
             log: self.log,
+            final_idleness: (0..env.map().len())
+                .map(|i| env.visits().idleness(i, env.t()))
+                .collect(),
+            final_visits: (0..env.map().len())
+                .map(|i| env.visits().visits(i))
+                .collect(),
         }
     }
 }

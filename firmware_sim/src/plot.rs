@@ -93,29 +93,83 @@ pub fn write_episode(
     max_idleness: u32,
     episode: &EpisodeResult,
 ) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
+    write_maps(
+        dir,
+        map,
+        max_idleness,
+        &episode.trajectories,
+        &episode.final_idleness,
+        &episode.final_visits,
+    )
+}
+
+/// [`write_episode`] from its parts: trajectories, final idleness W and
+/// visit counts per cell (row-major).
+pub fn write_maps(
+    dir: &Path,
+    map: &Map,
+    max_idleness: u32,
+    trajectories: &[Vec<Cell>],
+    final_idleness: &[u32],
+    final_visits: &[u8],
+) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
     std::fs::create_dir_all(dir)?;
-    let idleness: Vec<f32> = episode
-        .final_idleness
+    let idleness: Vec<f32> = final_idleness
         .iter()
         .map(|&w| w as f32 / max_idleness.max(1) as f32)
         .collect();
-    let most = episode
-        .final_visits
-        .iter()
-        .copied()
-        .max()
-        .unwrap_or(1)
-        .max(1);
-    let visits: Vec<f32> = episode
-        .final_visits
+    let most = final_visits.iter().copied().max().unwrap_or(1).max(1);
+    let visits: Vec<f32> = final_visits
         .iter()
         .map(|&v| f32::from(v) / f32::from(most))
         .collect();
     let mut written = Vec::new();
     for (name, values) in [("idleness.svg", &idleness), ("visits.svg", &visits)] {
         let path = dir.join(name);
-        draw(&path, map, values, &episode.trajectories)?;
+        draw(&path, map, values, trajectories)?;
         written.push(path);
     }
     Ok(written)
+}
+
+/// A line chart of reward retention (reward / perfect-channel reward)
+/// against the loss rate, one line per channel kind, into `path`.
+pub fn write_retention(
+    path: &Path,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let root = SVGBackend::new(path, (720, 480)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("reward retention against loss", ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0f64..0.6f64, 0.0f64..1.2f64)?;
+    chart
+        .configure_mesh()
+        .x_desc("frame loss rate")
+        .y_desc("reward / perfect channel")
+        .draw()?;
+    for (k, (name, points)) in series.iter().enumerate() {
+        let colour = Palette99::pick(k).to_rgba();
+        chart
+            .draw_series(LineSeries::new(
+                points.iter().copied(),
+                colour.stroke_width(2),
+            ))?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+    }
+    chart
+        .draw_series(LineSeries::new([(0.0, 0.95), (0.6, 0.95)], BLACK.mix(0.4)))?
+        .label("goal 0.95")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.4)));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
 }

@@ -297,6 +297,8 @@ pub struct Agent<P, S, M> {
     rx: Receiver,
     own: Own,
     step: u32,
+    /// The first step this boot acts in.
+    boot_step: u32,
     phase: Phase,
     /// Silence statuses at the last decision (for edge-triggered events).
     last_status: [PeerStatus; MAX_BOATS],
@@ -396,6 +398,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                 hello_sent: false,
             },
             step: 0,
+            boot_step: 0,
             phase: Phase::Sense,
             last_status: [PeerStatus::Unknown; MAX_BOATS],
             last_moves: [Move::Stay; MAX_BOATS],
@@ -419,6 +422,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
         let t = &self.config.timing;
         let k = now_ms.saturating_sub(t.t0_ms) / t.step_ms;
         self.step = u32::try_from(k).unwrap_or(u32::MAX);
+        self.boot_step = self.step;
         self.phase = Phase::Sense;
     }
 
@@ -606,9 +610,9 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
         }
     }
 
-    fn send(&mut self, now_ms: u64, radio: &mut impl Radio, message: &Message) {
+    fn send(&mut self, now_ms: u64, radio: &mut impl Radio, message: &Message, long: bool) {
         let mut buf = [0u8; MAX_FRAME_LEN];
-        match self.tx.seal(message, &mut buf) {
+        match self.tx.seal_as(message, long, &mut buf) {
             Ok(len) => {
                 radio.transmit(now_ms, &buf[..len]);
                 self.stats.frames_sent += 1;
@@ -632,7 +636,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                 model_fingerprint: self.config.model_fingerprint,
                 map_fingerprint: self.map.short_fingerprint(),
             });
-            self.send(now_ms, radio, &hello);
+            self.send(now_ms, radio, &hello, true);
             self.own.hello_sent = true;
         }
         let message = match self.own.dead_at {
@@ -655,7 +659,11 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                 },
             }),
         };
-        self.send(now_ms, radio, &message);
+        // For the first steps after boot the first copy goes in the long
+        // form (19 bytes, not 16): a peer that missed every long frame so
+        // far could not place our short sequence numbers until our next Hello.
+        let long = first_slot && k < self.boot_step + HELLO_EVERY;
+        self.send(now_ms, radio, &message, long);
     }
 
     fn decide(&mut self, vessel: &mut impl Vessel) {

@@ -369,8 +369,9 @@ impl FleetView {
         (0..self.n).filter(|&b| b != self.me).any(|boat| {
             let p = &self.peers[boat];
             match self.status(boat, step) {
+                // Presumed dead (never announced): it may be alive out of range.
                 PeerStatus::Silent(_) | PeerStatus::Suspect(_) | PeerStatus::Unknown => true,
-                PeerStatus::Dead if p.dead_since.is_none() => false,
+                PeerStatus::Dead if p.dead_since.is_none() => true,
                 _ => {
                     let last = p.dead_since.map_or(step, |d| d.min(step));
                     (lo..=last)
@@ -395,6 +396,8 @@ impl FleetView {
             let reach = match self.status(boat, step) {
                 PeerStatus::Silent(s) | PeerStatus::Suspect(s) => s + 1,
                 PeerStatus::Fresh if careful => 1,
+                // Presumed dead: an obstacle, with a margin in case it is not.
+                PeerStatus::Dead if self.peers[boat].dead_since.is_none() => 1,
                 _ => continue,
             };
             let Some((_, cell)) = self.peers[boat].known else {

@@ -218,13 +218,29 @@ impl Transmitter {
     /// Seals `message` into `out` and advances the counter; returns the
     /// frame length. On error nothing advances.
     pub fn seal(&mut self, message: &Message, out: &mut [u8]) -> Result<usize, Error> {
+        self.seal_as(message, false, out)
+    }
+
+    /// [`Transmitter::seal`], in the long form even where the default is
+    /// short (`long`): a frame any receiver can place without context, for
+    /// a sender that wants late or unlucky listeners to catch up.
+    pub fn seal_as(
+        &mut self,
+        message: &Message,
+        long: bool,
+        out: &mut [u8],
+    ) -> Result<usize, Error> {
         let seq = self.next_seq().ok_or(Error::EncodeEpochExhausted)?;
         let header = Header {
             version: PROTOCOL_VERSION,
             fleet: self.fleet,
             sender: self.sender,
             seq,
-            form: default_form(message, seq),
+            form: if long {
+                SeqForm::Long
+            } else {
+                default_form(message, seq)
+            },
         };
         let len = seal(&self.key, &header, message, out)?;
         self.next_counter += 1;
