@@ -8,6 +8,7 @@ pub mod bench;
 pub mod channel;
 pub mod env;
 pub mod eval;
+pub mod loopback;
 pub mod mission;
 pub mod plot;
 pub mod policy;

@@ -12,6 +12,7 @@ use firmware_sim::channel::ChannelSpec;
 use firmware_sim::env::{
     DEFAULT_FAILURE_PROBABILITY, DEFAULT_FULL_BATTERY_MOVES, DEFAULT_MISSION_STEPS, EnvConfig,
 };
+use firmware_sim::loopback::{Loopback, default_onboard, run_processes};
 use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
 use firmware_sim::{bench, eval, plot, policy};
 use onboard::map_file;
@@ -69,6 +70,9 @@ struct FleetArgs {
     /// over loopback UDP).
     #[arg(long, default_value = "inprocess")]
     runner: String,
+    /// The onboard binary for --runner processes (default: next to this one).
+    #[arg(long)]
+    onboard: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -87,6 +91,10 @@ struct MissionArgs {
     /// Print the JSON report instead of the summary.
     #[arg(long)]
     json: bool,
+    /// With --runner processes: kill boat B's process at the start of step
+    /// S and start it again (a reboot), as B:S.
+    #[arg(long)]
+    restart: Option<String>,
 }
 
 #[derive(Args)]
@@ -308,9 +316,9 @@ fn mission_spec(
     channel: &str,
     seed: u64,
 ) -> Result<(Arc<onboard::world::Map>, MissionSpec), String> {
-    if fleet.runner != "inprocess" {
+    if fleet.runner != "inprocess" && fleet.runner != "processes" {
         return Err(format!(
-            "--runner {:?}: only inprocess is built yet (processes over loopback UDP is not)",
+            "--runner {:?}: expected inprocess or processes",
             fleet.runner
         ));
     }
@@ -396,9 +404,48 @@ fn print_summary(r: &MissionReport) {
     }
 }
 
+fn run_any(
+    fleet: &FleetArgs,
+    map: Arc<onboard::world::Map>,
+    spec: &MissionSpec,
+    workdir: Option<&std::path::Path>,
+    restart: Option<(usize, u32)>,
+) -> Result<MissionReport, String> {
+    if fleet.runner == "inprocess" {
+        if restart.is_some() {
+            return Err("--restart needs --runner processes".into());
+        }
+        return mission::run_inprocess(map, spec);
+    }
+    let workdir = workdir.map(|d| d.join("boats")).unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("lakepatrol-mission-{}", std::process::id()))
+    });
+    let loopback = Loopback {
+        onboard: fleet.onboard.clone().unwrap_or_else(default_onboard),
+        map_dir: map_file::resolve(&fleet.map),
+        workdir,
+        restart,
+    };
+    run_processes(map, spec, &loopback)
+}
+
+fn parse_restart(text: &str) -> Result<(usize, u32), String> {
+    text.split_once(':')
+        .and_then(|(b, s)| Some((b.parse().ok()?, s.parse().ok()?)))
+        .ok_or_else(|| format!("--restart {text:?}: expected BOAT:STEP, e.g. 1:12"))
+}
+
 fn run_mission(args: MissionArgs) -> Result<(), String> {
-    let (map, spec) = mission_spec(&args.fleet, &args.channel, args.seed)?;
-    let report = mission::run_inprocess(map.clone(), &spec)?;
+    let (map, mut spec) = mission_spec(&args.fleet, &args.channel, args.seed)?;
+    spec.progress = !args.json;
+    let restart = args.restart.as_deref().map(parse_restart).transpose()?;
+    let report = run_any(
+        &args.fleet,
+        map.clone(),
+        &spec,
+        args.out.as_deref(),
+        restart,
+    )?;
     if args.json {
         println!(
             "{}",
@@ -445,7 +492,7 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
     let mut perfect = Vec::new();
     for seed in 0..args.seeds {
         let (map, spec) = mission_spec(&args.fleet, "perfect", seed)?;
-        perfect.push(mission::run_inprocess(map, &spec)?.reward);
+        perfect.push(run_any(&args.fleet, map, &spec, None, None)?.reward);
     }
     let perfect_mean: f64 =
         perfect.iter().map(|&r| f64::from(r)).sum::<f64>() / perfect.len().max(1) as f64;
@@ -454,7 +501,7 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
         let mut points = Vec::new();
         for &loss in &args.losses {
             let channel = match (kind, loss) {
-                (_, l) if l == 0.0 => "perfect".to_string(),
+                (_, 0.0) => "perfect".to_string(),
                 ("iid", l) => format!("loss:{l}"),
                 // Mean loss of a Gilbert–Elliott link (loss 1 when bad) is
                 // enter / (enter + leave); leave = 1/3 gives bursts of 3.
@@ -466,7 +513,7 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
             let (mut sum, mut collisions, mut stale) = (0.0f64, 0u32, 0u32);
             for seed in 0..args.seeds {
                 let (map, spec) = mission_spec(&args.fleet, &channel, seed)?;
-                let r = mission::run_inprocess(map, &spec)?;
+                let r = run_any(&args.fleet, map, &spec, None, None)?;
                 sum += f64::from(r.reward);
                 collisions += r.collisions;
                 stale += r.collisions_stale_view;

@@ -15,8 +15,8 @@ use onboard::fleet::ViewConfig;
 use onboard::model::{Expectations, TractPolicy};
 use onboard::pilot::{FallbackKind, Pilot};
 use onboard::protocol::{Cell, FleetKey, MAX_FRAME_LEN, Move};
-use onboard::world::Map;
 use onboard::world::reward::mean_weighted_idleness;
+use onboard::world::{BoatMark, Map};
 use serde::Serialize;
 
 use crate::channel::{Channel, ChannelSpec, ChannelStats};
@@ -71,6 +71,8 @@ pub struct MissionSpec {
     pub fleet_id: u8,
     pub view: ViewConfig,
     pub failure_probability: f64,
+    /// Draw a progress bar on stderr (hidden when it is not a terminal).
+    pub progress: bool,
 }
 
 impl MissionSpec {
@@ -90,6 +92,7 @@ impl MissionSpec {
             fleet_id: 0x2a,
             view: ViewConfig::default(),
             failure_probability: crate::env::DEFAULT_FAILURE_PROBABILITY,
+            progress: false,
         }
     }
 
@@ -156,6 +159,8 @@ pub struct MissionReport {
     /// Mean number of boats per decision whose believed cell or life
     /// differed from the truth.
     pub view_divergence: f64,
+    /// The same, summed over the live boats' views at the last step.
+    pub divergence_last_step: usize,
     pub boats: Vec<BoatReport>,
     pub channel_stats: ChannelStats,
     /// Cells of each boat, from deploy to the end.
@@ -171,10 +176,10 @@ pub struct MissionReport {
 
 /// A boat as the simulator presents it to its agent.
 #[derive(Debug, Clone, Copy)]
-struct SimVessel {
-    cell: Cell,
-    charge: Option<Charge>,
-    commanded: Option<Cell>,
+pub(crate) struct SimVessel {
+    pub(crate) cell: Cell,
+    pub(crate) charge: Option<Charge>,
+    pub(crate) commanded: Option<Cell>,
 }
 
 impl Vessel for SimVessel {
@@ -259,11 +264,58 @@ pub fn run_centralized(map: Arc<Map>, spec: &MissionSpec) -> Result<EpisodeResul
     Ok(run_episode(&mut env, policy.as_mut(), 0, spec.seed))
 }
 
+/// The boats of a mission, however they run.
+pub(crate) trait Fleet {
+    /// Polls boat `i` at `now_ms` (its radio is `channel`, its sensors and
+    /// helm `vessel`); returns when to poll it next.
+    fn poll(
+        &mut self,
+        i: usize,
+        now_ms: u64,
+        channel: &mut Channel,
+        vessel: &mut SimVessel,
+        log: &mut Vec<String>,
+    ) -> Result<Option<u64>, String>;
+    /// Boat `i`'s last joint decision and the fleet as it saw it then.
+    fn last_decision(&self, i: usize) -> (Vec<Move>, Vec<BoatMark>);
+    fn stats(&self, i: usize) -> Stats;
+}
+
+struct InProcess {
+    agents: Vec<SimAgent>,
+}
+
+impl Fleet for InProcess {
+    fn poll(
+        &mut self,
+        i: usize,
+        now_ms: u64,
+        channel: &mut Channel,
+        vessel: &mut SimVessel,
+        log: &mut Vec<String>,
+    ) -> Result<Option<u64>, String> {
+        let mut radio = SimRadio { channel, me: i };
+        let next = self.agents[i].poll(now_ms, &mut radio, vessel);
+        while let Some(e) = self.agents[i].pop_event() {
+            log.push(format!("boat {i} at {now_ms} ms: {e:?}"));
+        }
+        Ok(next)
+    }
+
+    fn last_decision(&self, i: usize) -> (Vec<Move>, Vec<BoatMark>) {
+        let (plan, marks) = self.agents[i].last_decision();
+        (plan.to_vec(), marks.to_vec())
+    }
+
+    fn stats(&self, i: usize) -> Stats {
+        *self.agents[i].stats()
+    }
+}
+
 /// Runs the mission with one in-process agent per boat.
 pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport, String> {
-    let mut env = mission_env(map.clone(), spec)?;
+    let env = mission_env(map.clone(), spec)?;
     let n = spec.agents;
-    let timing = spec.timing;
     let launch: heapless::Vec<Cell, { onboard::capacity::MAX_BOATS }> =
         env.boats().iter().map(|b| b.cell).collect();
     let mut agents: Vec<SimAgent> = Vec::with_capacity(n);
@@ -277,7 +329,7 @@ pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport,
             fleet_id: spec.fleet_id,
             key: spec.key.clone(),
             epoch: 1,
-            timing,
+            timing: spec.timing,
             mission_steps: spec.steps,
             view: spec.view,
             model_fingerprint,
@@ -288,6 +340,21 @@ pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport,
         agents.push(agent);
         refused.push(error);
     }
+    let mut fleet = InProcess { agents };
+    drive(env, spec, &mut fleet, "inprocess", refused)
+}
+
+/// The mission loop shared by every runner: simulated time, the channel,
+/// the ground truth stepping the boats' commands at each step's end.
+pub(crate) fn drive(
+    mut env: Env,
+    spec: &MissionSpec,
+    fleet: &mut dyn Fleet,
+    runner: &str,
+    refused: Vec<Option<String>>,
+) -> Result<MissionReport, String> {
+    let n = spec.agents;
+    let timing = spec.timing;
     let mut channel = Channel::new(
         spec.channel.clone(),
         n,
@@ -312,14 +379,29 @@ pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport,
             ));
         }
     }
+    let bar = if spec.progress {
+        indicatif::ProgressBar::new(u64::from(spec.steps))
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{prefix} step {pos}/{len} {bar:30} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_prefix(format!("{runner}, {n} boats, {}", spec.channel));
     for k in 0..spec.steps {
         let step_end = timing.t0_ms + u64::from(k + 1) * timing.step_ms;
+        bar.set_position(u64::from(k));
+        bar.set_message(format!(
+            "R {:.2}",
+            report.reward_per_boat.iter().sum::<f32>()
+        ));
         for (i, v) in vessels.iter_mut().enumerate() {
             v.cell = env.boats()[i].cell;
             v.charge = charge_of(&env, i);
             v.commanded = None;
         }
-        // Simulated time: always the earliest due agent (ties by id).
+        // Simulated time: always the earliest due boat (ties by id).
         while let Some((i, now)) = next
             .iter()
             .enumerate()
@@ -327,14 +409,7 @@ pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport,
             .filter(|&(_, t)| t < step_end)
             .min_by_key(|&(i, t)| (t, i))
         {
-            let mut radio = SimRadio {
-                channel: &mut channel,
-                me: i,
-            };
-            next[i] = agents[i].poll(now, &mut radio, &mut vessels[i]);
-            while let Some(e) = agents[i].pop_event() {
-                report.log.push(format!("boat {i} step {k}: {e:?}"));
-            }
+            next[i] = fleet.poll(i, now, &mut channel, &mut vessels[i], &mut report.log)?;
         }
         let moves: Vec<Move> = (0..n)
             .map(|i| {
@@ -344,15 +419,12 @@ pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport,
                     .unwrap_or(Move::Stay)
             })
             .collect();
-        let plans: Vec<Vec<Move>> = agents
-            .iter()
-            .map(|a| a.last_decision().0.to_vec())
-            .collect();
+        let decisions: Vec<(Vec<Move>, Vec<BoatMark>)> =
+            (0..n).map(|i| fleet.last_decision(i)).collect();
         let truth = env.marks();
-        let diverged: Vec<usize> = agents
+        let diverged: Vec<usize> = decisions
             .iter()
-            .map(|a| {
-                let (_, marks) = a.last_decision();
+            .map(|(_, marks)| {
                 marks
                     .iter()
                     .zip(&truth)
@@ -360,10 +432,12 @@ pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport,
                     .count()
             })
             .collect();
+        let plans: Vec<Vec<Move>> = decisions.into_iter().map(|(p, _)| p).collect();
         report.step(&mut env, &moves, &plans, &diverged)?;
     }
-    let stats: Vec<Stats> = agents.iter().map(|a| *a.stats()).collect();
-    Ok(report.finish(&env, spec, "inprocess", &stats, &refused, channel.stats))
+    bar.finish_and_clear();
+    let stats: Vec<Stats> = (0..n).map(|i| fleet.stats(i)).collect();
+    Ok(report.finish(&env, spec, runner, &stats, &refused, channel.stats))
 }
 
 /// Accumulates the ground truth's side of a mission report.
@@ -375,6 +449,7 @@ struct Recorder {
     failures: u32,
     died_at: Vec<Option<u32>>,
     divergence_sum: f64,
+    last_divergence: usize,
     decisions: u64,
     trajectories: Vec<Vec<Cell>>,
     log: Vec<String>,
@@ -390,6 +465,7 @@ impl Recorder {
             failures: 0,
             died_at: vec![None; n],
             divergence_sum: 0.0,
+            last_divergence: 0,
             decisions: 0,
             trajectories: env.boats().iter().map(|b| vec![b.cell]).collect(),
             log: Vec::new(),
@@ -405,6 +481,12 @@ impl Recorder {
     ) -> Result<(), String> {
         let t = env.t();
         let alive: Vec<bool> = env.boats().iter().map(|b| !b.dead).collect();
+        self.last_divergence = diverged
+            .iter()
+            .zip(&alive)
+            .filter(|(_, a)| **a)
+            .map(|(d, _)| d)
+            .sum();
         for (i, &d) in diverged.iter().enumerate() {
             if alive[i] {
                 self.divergence_sum += d as f64;
@@ -502,6 +584,7 @@ impl Recorder {
             collisions_other: self.collisions[3],
             illegal: self.illegal,
             failures: self.failures,
+            divergence_last_step: self.last_divergence,
             view_divergence: if self.decisions == 0 {
                 0.0
             } else {

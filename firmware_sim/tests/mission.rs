@@ -209,3 +209,74 @@ fn a_refused_model_patrols_on_the_fallback_and_says_so() {
     .unwrap();
     assert_eq!(r.trajectories, lawnmower.trajectories);
 }
+
+mod loopback {
+    //! The same missions with one real `onboard run` process per boat over
+    //! loopback UDP (the `onboard` binary of this workspace's target dir).
+    use super::*;
+    use firmware_sim::loopback::{Loopback, default_onboard, run_processes};
+
+    fn loopback(name: &str, restart: Option<(usize, u32)>) -> Loopback {
+        let onboard = default_onboard();
+        assert!(
+            onboard.is_file(),
+            "{} is not built: run `cargo test --workspace` (or build the onboard binary)",
+            onboard.display()
+        );
+        Loopback {
+            onboard,
+            map_dir: map_file::repo_maps_dir().join("ypacarai_14x10"),
+            workdir: std::env::temp_dir()
+                .join(format!("lakepatrol-loopback-{}-{name}", std::process::id())),
+            restart,
+        }
+    }
+
+    #[test]
+    fn processes_reproduce_the_centralized_trajectory_and_the_in_process_run() {
+        let map = map14();
+        for (policy, channel) in [
+            (model("ddql_n3"), "perfect"),
+            (PolicySpec::Baseline(FallbackKind::Greedy), "perfect"),
+            // A deterministic (seeded) lossy channel: both runners agree.
+            (model("ddql_n3"), "loss:0.3+dup:0.1"),
+        ] {
+            let mut spec = MissionSpec::new(3, policy.clone(), 9);
+            spec.channel = ChannelSpec::parse(channel, 9).unwrap();
+            let processes = run_processes(map.clone(), &spec, &loopback("same", None)).unwrap();
+            let inprocess = run_inprocess(map.clone(), &spec).unwrap();
+            let what = format!("{} over {channel}", policy.name());
+            assert_eq!(processes.runner, "processes");
+            assert_eq!(processes.trajectories, inprocess.trajectories, "{what}");
+            assert_eq!(processes.reward, inprocess.reward, "{what}");
+            assert_eq!(processes.channel_stats, inprocess.channel_stats, "{what}");
+            if channel == "perfect" {
+                let central = run_centralized(map.clone(), &spec).unwrap();
+                assert_eq!(processes.trajectories, central.trajectories, "{what}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_killed_and_restarted_boat_rejoins_and_its_old_frames_stay_rejected() {
+        let map = map14();
+        let mut spec = MissionSpec::new(3, model("ddql_n3"), 3);
+        // The attacker replays captured frames, old-epoch ones of boat 1 too.
+        spec.channel = ChannelSpec::parse("attack:0.5", 9).unwrap();
+        let r = run_processes(map.clone(), &spec, &loopback("restart", Some((1, 12)))).unwrap();
+        assert!(
+            r.log.iter().any(|l| l.contains("process killed")),
+            "{:?}",
+            r.log
+        );
+        // The mission completes; the new process decides the remaining steps.
+        assert_eq!(r.trajectories[1].len(), 31);
+        assert_eq!(r.boats[1].decisions, 18);
+        assert_eq!(r.boats[0].decisions, 30);
+        // Its new frames are accepted: at the end every view is the truth.
+        assert_eq!(r.divergence_last_step, 0, "{:?}", r.log);
+        // Replays of old-epoch frames are refused as stale by the others.
+        assert!(r.boats[0].rejected_stale + r.boats[2].rejected_stale > 0);
+        assert_eq!(r.collisions_stale_view, 0);
+    }
+}

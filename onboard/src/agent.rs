@@ -77,15 +77,16 @@ pub struct Timing {
 
 impl Timing {
     /// 15-minute steps (a diagonal between 1100 m cells is 1556 m, 778 s at
-    /// 2 m/s), 2-second slots (a 16-byte frame is 1.32 s on air at SF12),
-    /// each Report sent 3 times, the decision 60 s into the step.
+    /// 2 m/s), 3-second slots (a Hello and a Report back to back are 2.9 s
+    /// on air at SF12), each Report sent 3 times, the decision 90 s into the
+    /// step (after the slots of 8 boats: 72 s).
     pub const fn lora_default() -> Timing {
         Timing {
             t0_ms: 0,
             step_ms: 900_000,
-            slot_ms: 2_000,
+            slot_ms: 3_000,
             repeats: 3,
-            deadline_ms: 60_000,
+            deadline_ms: 90_000,
         }
     }
 

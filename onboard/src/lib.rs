@@ -8,6 +8,8 @@
 
 pub mod agent;
 pub mod baseline;
+#[cfg(feature = "std")]
+pub mod boat_config;
 pub mod capacity;
 pub mod fleet;
 #[cfg(feature = "std")]
@@ -20,6 +22,8 @@ pub mod model;
 pub mod ort_runtime;
 pub mod pilot;
 pub mod policy;
+#[cfg(feature = "std")]
+pub mod sim_link;
 pub mod world;
 
 /// The wire format the boat speaks, re-exported so tools and the simulator

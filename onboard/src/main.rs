@@ -6,6 +6,7 @@
 
 mod frame_tool;
 mod model_tool;
+mod run_tool;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,6 +29,12 @@ enum Command {
     /// Decode or encode captured radio frames.
     #[command(subcommand)]
     Frame(frame_tool::FrameCommand),
+    /// Run the boat's agent on the links of a boat.toml (today: the
+    /// simulator's hub over loopback UDP).
+    Run {
+        #[arg(long)]
+        config: PathBuf,
+    },
     /// Print a model's metadata and shapes (after checking the contract).
     Inspect { model: PathBuf },
     /// Recompute a model's golden vectors; exit 0 only if every runtime
@@ -53,6 +60,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Frame(cmd) => frame_tool::run(cmd),
         Command::Inspect { model } => model_tool::inspect(&model),
+        Command::Run { config } => run_tool::run(&config),
         Command::VerifyModel {
             model,
             golden,

@@ -1,0 +1,316 @@
+//! Loopback missions: one real `onboard run` process per boat, each with a
+//! UDP link on 127.0.0.1 to this simulator, which is their radio hub (the
+//! channel model), their clock and their position and battery source
+//! (`onboard::sim_link`, lock-step, so the run is deterministic).
+
+use std::net::{SocketAddr, UdpSocket};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::time::Duration;
+
+use onboard::agent::Stats;
+use onboard::boat_config::{BoatToml, LinkToml, TimingToml};
+use onboard::protocol::{Cell, Move};
+use onboard::sim_link::{BoatMessage, HubMessage, HubPoll};
+use onboard::world::{BoatMark, Map};
+
+use crate::channel::Channel;
+use crate::mission::{
+    Fleet, MissionReport, MissionSpec, PolicySpec, SimVessel, drive, mission_env,
+};
+
+/// How long the hub waits for a boat's answer.
+const REPLY_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// Where the parts of a loopback mission are.
+#[derive(Debug, Clone)]
+pub struct Loopback {
+    /// The `onboard` binary.
+    pub onboard: PathBuf,
+    /// The map folder the boats load.
+    pub map_dir: PathBuf,
+    /// Where the boats' configurations and logs go.
+    pub workdir: PathBuf,
+    /// Kill boat `.0`'s process at the start of step `.1` and start a new
+    /// one (a reboot: next epoch, joining the mission under way).
+    pub restart: Option<(usize, u32)>,
+}
+
+/// The `onboard` next to this executable (`target/<profile>/onboard`), or
+/// `$LAKEPATROL_ONBOARD`.
+pub fn default_onboard() -> PathBuf {
+    if let Some(p) = std::env::var_os("LAKEPATROL_ONBOARD") {
+        return PathBuf::from(p);
+    }
+    let exe = std::env::current_exe().unwrap_or_default();
+    let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
+    // Test executables live one level down, in `deps/`.
+    [dir.join("onboard"), dir.join("../onboard")]
+        .into_iter()
+        .find(|p| p.is_file())
+        .unwrap_or_else(|| dir.join("onboard"))
+}
+
+struct Processes {
+    socket: UdpSocket,
+    addrs: Vec<SocketAddr>,
+    children: Vec<Child>,
+    tomls: Vec<BoatToml>,
+    loopback: Loopback,
+    restarted: bool,
+    last: Vec<(Vec<Move>, Vec<BoatMark>)>,
+    stats: Vec<Stats>,
+    timing: onboard::agent::Timing,
+}
+
+fn io(what: &str) -> impl Fn(std::io::Error) -> String + '_ {
+    move |e| format!("{what}: {e}")
+}
+
+impl Processes {
+    fn spawn(&mut self, i: usize) -> Result<(), String> {
+        let path = self.loopback.workdir.join(format!("boat{i}.toml"));
+        let text = toml::to_string(&self.tomls[i]).map_err(|e| e.to_string())?;
+        std::fs::write(&path, text).map_err(io("boat config"))?;
+        let log = std::fs::File::create(self.loopback.workdir.join(format!("boat{i}.log")))
+            .map_err(io("boat log"))?;
+        let child = Command::new(&self.loopback.onboard)
+            .arg("run")
+            .arg("--config")
+            .arg(&path)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(log)
+            .spawn()
+            .map_err(|e| {
+                format!(
+                    "cannot start {}: {e} (build it: cargo build --release -p onboard; or pass --onboard PATH)",
+                    self.loopback.onboard.display()
+                )
+            })?;
+        if i < self.children.len() {
+            self.children[i] = child;
+        } else {
+            self.children.push(child);
+        }
+        Ok(())
+    }
+
+    /// Waits for `Ready` from boat `i`; returns its address.
+    fn await_ready(&mut self, wanted: usize) -> Result<(), String> {
+        let mut buf = vec![0u8; 65_536];
+        loop {
+            let (n, from) = self
+                .socket
+                .recv_from(&mut buf)
+                .map_err(|e| format!("boat {wanted} did not start (see its log): {e}"))?;
+            if let Ok(BoatMessage::Ready { boat_id, .. }) = serde_json::from_slice(&buf[..n]) {
+                let id = usize::from(boat_id);
+                if id == wanted {
+                    if id < self.addrs.len() {
+                        self.addrs[id] = from;
+                    } else {
+                        self.addrs.push(from);
+                    }
+                    return Ok(());
+                }
+            }
+        }
+    }
+
+    fn send(&self, i: usize, m: &HubMessage) -> Result<(), String> {
+        let bytes = serde_json::to_vec(m).map_err(|e| e.to_string())?;
+        self.socket
+            .send_to(&bytes, self.addrs[i])
+            .map(|_| ())
+            .map_err(io("hub send"))
+    }
+
+    fn stop(&mut self) {
+        for i in 0..self.children.len() {
+            let _ = self.send(i, &HubMessage::Stop);
+        }
+        for child in &mut self.children {
+            // A boat that does not exit within a second is killed.
+            for _ in 0..20 {
+                if matches!(child.try_wait(), Ok(Some(_))) {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+impl Drop for Processes {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+impl Fleet for Processes {
+    fn poll(
+        &mut self,
+        i: usize,
+        now_ms: u64,
+        channel: &mut Channel,
+        vessel: &mut SimVessel,
+        log: &mut Vec<String>,
+    ) -> Result<Option<u64>, String> {
+        if let Some((boat, step)) = self.loopback.restart
+            && boat == i
+            && !self.restarted
+            && now_ms >= self.timing.t0_ms + u64::from(step) * self.timing.step_ms
+        {
+            self.restarted = true;
+            let _ = self.children[i].kill();
+            let _ = self.children[i].wait();
+            log.push(format!(
+                "boat {i} at {now_ms} ms: process killed; restarting"
+            ));
+            self.tomls[i].join = true;
+            self.tomls[i].epoch += 1;
+            self.spawn(i)?;
+            self.await_ready(i)?;
+        }
+        let mut frames = Vec::new();
+        while let Some(f) = channel.receive(i, now_ms) {
+            frames.push(hex::encode(f));
+        }
+        let poll = HubPoll {
+            now_ms,
+            cell: Some([vessel.cell.row, vessel.cell.col]),
+            charge: vessel.charge.map(|c| (c.percent, c.steps_left)),
+            frames,
+        };
+        self.send(i, &HubMessage::Poll(poll))?;
+        let mut buf = vec![0u8; 65_536];
+        let reply = loop {
+            let (n, from) = self
+                .socket
+                .recv_from(&mut buf)
+                .map_err(|e| format!("boat {i} did not answer (see its log): {e}"))?;
+            if from != self.addrs[i] {
+                continue;
+            }
+            match serde_json::from_slice(&buf[..n]) {
+                Ok(BoatMessage::Reply(r)) => break r,
+                Ok(BoatMessage::Ready { .. }) => continue,
+                Err(e) => return Err(format!("boat {i} sent a malformed reply: {e}")),
+            }
+        };
+        for hex_frame in &reply.transmitted {
+            let bytes = hex::decode(hex_frame).map_err(|e| format!("boat {i}: frame {e}"))?;
+            channel.transmit(i, now_ms, &bytes);
+        }
+        if let Some([row, col]) = reply.command {
+            vessel.commanded = Some(Cell::new(row, col));
+        }
+        for e in &reply.events {
+            log.push(format!("boat {i} at {now_ms} ms: {e}"));
+        }
+        self.last[i] = (
+            reply
+                .plan
+                .iter()
+                .map(|&c| Move::from_code(c).unwrap_or(Move::Stay))
+                .collect(),
+            reply
+                .marks
+                .iter()
+                .map(|&(row, col, dead)| BoatMark {
+                    cell: Cell::new(row, col),
+                    dead,
+                })
+                .collect(),
+        );
+        self.stats[i] = reply.stats.into();
+        Ok(reply.next_ms)
+    }
+
+    fn last_decision(&self, i: usize) -> (Vec<Move>, Vec<BoatMark>) {
+        self.last[i].clone()
+    }
+
+    fn stats(&self, i: usize) -> Stats {
+        self.stats[i]
+    }
+}
+
+/// Runs the mission with one `onboard run` process per boat.
+pub fn run_processes(
+    map: Arc<Map>,
+    spec: &MissionSpec,
+    loopback: &Loopback,
+) -> Result<MissionReport, String> {
+    let env = mission_env(map.clone(), spec)?;
+    let n = spec.agents;
+    std::fs::create_dir_all(&loopback.workdir).map_err(io("workdir"))?;
+    let socket = UdpSocket::bind("127.0.0.1:0").map_err(io("hub socket"))?;
+    socket
+        .set_read_timeout(Some(REPLY_TIMEOUT))
+        .map_err(io("hub socket"))?;
+    let hub = socket.local_addr().map_err(io("hub socket"))?.to_string();
+    let absolute = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let model = match &spec.policy {
+        PolicySpec::Model(p) => Some(absolute(p)),
+        PolicySpec::Baseline(_) => None,
+    };
+    let fallback = match &spec.policy {
+        PolicySpec::Baseline(kind) => *kind,
+        PolicySpec::Model(_) => spec.fallback,
+    };
+    let launch: Vec<[u8; 2]> = env
+        .boats()
+        .iter()
+        .map(|b| [b.cell.row, b.cell.col])
+        .collect();
+    let t = spec.timing;
+    let tomls: Vec<BoatToml> = (0..n)
+        .map(|i| BoatToml {
+            boat_id: i as u8,
+            fleet_size: n as u8,
+            fleet_id: spec.fleet_id,
+            fleet_key: hex::encode(spec.key.0),
+            epoch: 1,
+            epoch_file: None,
+            map: absolute(&loopback.map_dir).display().to_string(),
+            model: model.clone(),
+            fallback: fallback.name().to_string(),
+            mission_steps: spec.steps,
+            launch: launch.clone(),
+            join: false,
+            timing: TimingToml {
+                t0_ms: t.t0_ms,
+                step_ms: t.step_ms,
+                slot_ms: t.slot_ms,
+                repeats: t.repeats,
+                deadline_ms: t.deadline_ms,
+            },
+            link: LinkToml::SimHub { hub: hub.clone() },
+        })
+        .collect();
+    let mut fleet = Processes {
+        socket,
+        addrs: Vec::new(),
+        children: Vec::new(),
+        tomls,
+        loopback: loopback.clone(),
+        restarted: false,
+        last: vec![(Vec::new(), Vec::new()); n],
+        stats: vec![Stats::default(); n],
+        timing: t,
+    };
+    for i in 0..n {
+        fleet.spawn(i)?;
+        fleet.await_ready(i)?;
+    }
+    // The refusal of a model is each process's to report (its log).
+    let refused = vec![None; n];
+    let report = drive(env, spec, &mut fleet, "processes", refused);
+    fleet.stop();
+    report
+}

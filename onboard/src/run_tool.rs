@@ -1,0 +1,234 @@
+//! `onboard run --config boat.toml`: the agent on its links. Today the one
+//! link is the simulator's hub over loopback UDP (`sim-hub`); MAVLink and
+//! the radios arrive with issue 7.
+
+use std::collections::VecDeque;
+use std::net::UdpSocket;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Duration;
+
+use onboard::agent::{Agent, AgentConfig, Charge, Radio, Vessel};
+use onboard::boat_config::{self, BoatConfig, LinkToml};
+use onboard::map_file;
+use onboard::model::Expectations;
+use onboard::pilot::{self, Pilot};
+use onboard::protocol::{Cell, MAX_FRAME_LEN};
+use onboard::sim_link::{BoatMessage, BoatReply, HubMessage, StatsJson};
+use onboard::world::Map;
+use sha2::{Digest, Sha256};
+
+/// How long the boat waits for its hub before giving up.
+const HUB_TIMEOUT: Duration = Duration::from_secs(30);
+
+struct HubRadio {
+    inbox: VecDeque<Vec<u8>>,
+    sent: Vec<String>,
+}
+
+impl Radio for HubRadio {
+    fn transmit(&mut self, _now_ms: u64, frame: &[u8]) {
+        self.sent.push(hex::encode(frame));
+    }
+    fn receive(&mut self, _now_ms: u64, buf: &mut [u8; MAX_FRAME_LEN]) -> Option<usize> {
+        let frame = self.inbox.pop_front()?;
+        let n = frame.len().min(MAX_FRAME_LEN);
+        buf[..n].copy_from_slice(&frame[..n]);
+        Some(n)
+    }
+}
+
+struct HubVessel {
+    cell: Option<Cell>,
+    charge: Option<Charge>,
+    command: Option<Cell>,
+}
+
+impl Vessel for HubVessel {
+    fn position(&mut self) -> Option<Cell> {
+        self.cell
+    }
+    fn charge(&mut self) -> Option<Charge> {
+        self.charge
+    }
+    fn command(&mut self, waypoint: Cell) {
+        self.command = Some(waypoint);
+    }
+}
+
+/// This boot's epoch: above the one in `epoch_file` (written before the
+/// first frame), or the configured one.
+fn boot_epoch(cfg: &BoatConfig) -> Result<u16, String> {
+    let Some(path) = &cfg.raw.epoch_file else {
+        return Ok(cfg.raw.epoch);
+    };
+    let last: u16 = match std::fs::read_to_string(path) {
+        Ok(text) => text.trim().parse().map_err(|_| {
+            format!(
+                "epoch_file {}: {:?} is not an epoch",
+                path.display(),
+                text.trim()
+            )
+        })?,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => 0,
+        Err(e) => return Err(format!("epoch_file {}: {e}", path.display())),
+    };
+    let epoch = last
+        .checked_add(1)
+        .ok_or("epoch_file: all 65 536 epochs are used; re-key the fleet")?
+        .max(cfg.raw.epoch);
+    std::fs::write(path, epoch.to_string())
+        .map_err(|e| format!("epoch_file {}: {e}", path.display()))?;
+    Ok(epoch)
+}
+
+pub fn run(config: &Path) -> Result<(), String> {
+    let cfg = boat_config::load(config)?;
+    let id = cfg.raw.boat_id;
+    let file = map_file::load(&map_file::resolve(&cfg.raw.map)).map_err(|e| e.to_string())?;
+    let map: Arc<Map> = Arc::from(file.map);
+    let agents = usize::from(cfg.raw.fleet_size);
+    let (pilot, fingerprint) = match &cfg.raw.model {
+        Some(path) => {
+            let (pilot, error) =
+                pilot::load(path, Expectations { map: &map, agents }, cfg.fallback);
+            if let Some(e) = error {
+                eprintln!(
+                    "onboard: boat {id}: MODEL REFUSED, patrolling on the {} fallback: {e}",
+                    cfg.fallback.name()
+                );
+            }
+            let fingerprint = std::fs::read(path)
+                .map(|b| {
+                    let d = Sha256::digest(&b);
+                    [d[0], d[1], d[2], d[3]]
+                })
+                .unwrap_or([0; 4]);
+            (pilot, fingerprint)
+        }
+        None => {
+            eprintln!(
+                "onboard: boat {id}: no model configured, patrolling on the {} fallback",
+                cfg.fallback.name()
+            );
+            (Pilot::fallback_only(cfg.fallback), [0; 4])
+        }
+    };
+    let epoch = boot_epoch(&cfg)?;
+    let scratch = vec![0.0f32; pilot.scratch_len(&map)];
+    let agent_config = AgentConfig {
+        me: id,
+        fleet_size: cfg.raw.fleet_size,
+        fleet_id: cfg.raw.fleet_id,
+        key: cfg.key.clone(),
+        epoch,
+        timing: cfg.timing,
+        mission_steps: cfg.raw.mission_steps,
+        view: cfg.view,
+        model_fingerprint: fingerprint,
+        launch: if cfg.raw.join {
+            heapless::Vec::new()
+        } else {
+            cfg.launch.clone()
+        },
+    };
+    let agent = Agent::new(
+        agent_config,
+        map.clone(),
+        pilot,
+        scratch,
+        cfg.raw.mission_steps,
+    )
+    .map_err(|e| format!("boat {id}: {e}"))?;
+    match &cfg.raw.link {
+        LinkToml::SimHub { hub } => run_sim_hub(agent, hub, &cfg, epoch),
+    }
+}
+
+fn run_sim_hub<P, S, M>(
+    mut agent: Agent<P, S, M>,
+    hub: &str,
+    cfg: &BoatConfig,
+    epoch: u16,
+) -> Result<(), String>
+where
+    P: onboard::policy::Policy,
+    S: AsMut<[f32]>,
+    M: core::ops::Deref<Target = Map>,
+{
+    let id = cfg.raw.boat_id;
+    let socket = UdpSocket::bind("127.0.0.1:0")
+        .map_err(|e| format!("link: cannot bind a UDP socket: {e}"))?;
+    socket
+        .connect(hub)
+        .map_err(|e| format!("link.hub {hub:?}: {e}"))?;
+    socket
+        .set_read_timeout(Some(HUB_TIMEOUT))
+        .map_err(|e| e.to_string())?;
+    let send = |m: &BoatMessage| -> Result<(), String> {
+        let bytes = serde_json::to_vec(m).map_err(|e| e.to_string())?;
+        socket
+            .send(&bytes)
+            .map(|_| ())
+            .map_err(|e| format!("link: send to hub: {e}"))
+    };
+    send(&BoatMessage::Ready { boat_id: id, epoch })?;
+    let mut buf = vec![0u8; 65_536];
+    let mut joined = !cfg.raw.join;
+    loop {
+        let n = socket
+            .recv(&mut buf)
+            .map_err(|e| format!("link: no word from the hub for {HUB_TIMEOUT:?}: {e}"))?;
+        let message: HubMessage = match serde_json::from_slice(&buf[..n]) {
+            Ok(m) => m,
+            Err(e) => {
+                eprintln!("onboard: boat {id}: ignoring a malformed hub datagram: {e}");
+                continue;
+            }
+        };
+        let poll = match message {
+            HubMessage::Stop => return Ok(()),
+            HubMessage::Poll(p) => p,
+        };
+        if !joined {
+            agent.join_at(poll.now_ms);
+            joined = true;
+        }
+        let mut radio = HubRadio {
+            inbox: poll
+                .frames
+                .iter()
+                .filter_map(|h| hex::decode(h).ok())
+                .collect(),
+            sent: Vec::new(),
+        };
+        let mut vessel = HubVessel {
+            cell: poll.cell.map(|[r, c]| Cell::new(r, c)),
+            charge: poll.charge.map(|(percent, steps_left)| Charge {
+                percent,
+                steps_left,
+            }),
+            command: None,
+        };
+        let next_ms = agent.poll(poll.now_ms, &mut radio, &mut vessel);
+        let mut events = Vec::new();
+        while let Some(e) = agent.pop_event() {
+            eprintln!("onboard: boat {id}: {e:?}");
+            events.push(format!("{e:?}"));
+        }
+        let (plan, marks) = agent.last_decision();
+        let reply = BoatReply {
+            next_ms,
+            transmitted: radio.sent,
+            command: vessel.command.map(|c| [c.row, c.col]),
+            plan: plan.iter().map(|m| m.code()).collect(),
+            marks: marks
+                .iter()
+                .map(|m| (m.cell.row, m.cell.col, m.dead))
+                .collect(),
+            events,
+            stats: StatsJson::from(agent.stats()),
+        };
+        send(&BoatMessage::Reply(reply))?;
+    }
+}
