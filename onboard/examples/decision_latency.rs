@@ -16,12 +16,11 @@ use std::time::{Duration, Instant};
 
 use onboard::baseline::deconflict;
 use onboard::map_file;
-use onboard::model::{Expectations, InputLayout, TractPolicy};
+use onboard::model::{Expectations, TractPolicy};
 use onboard::ort_runtime::OrtPolicy;
-use onboard::pilot::{Decision, FallbackKind, Pilot, Situation};
+use onboard::pilot::{Decision, FallbackKind, Pilot, Situation, write_network_observation};
 use onboard::policy::Policy;
 use onboard::protocol::Move;
-use onboard::world::observation::{View, observation_len, write_observation};
 use onboard::world::{BoatMark, Map, VisitState};
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 
@@ -109,7 +108,6 @@ fn run() -> Result<(), String> {
     let mut ort = OrtPolicy::load(&model, &info).map_err(|e| e.to_string())?;
     let mut pilot = Pilot::network(tract, FallbackKind::Greedy);
 
-    let one = observation_len(&map);
     let mut scratch = vec![0.0f32; pilot.scratch_len(&map)];
     let mut obs = vec![0.0f32; info.input_len()];
     let mut q = vec![[0.0f32; 8]; agents];
@@ -138,16 +136,7 @@ fn run() -> Result<(), String> {
         }
 
         // The same observation for ONNX Runtime (not timed: its bare inference).
-        match info.layout {
-            InputLayout::Shared => {
-                write_observation(&map, s.visits, s.t, s.boats, View::Shared, &mut obs);
-            }
-            InputLayout::PerBoat => {
-                for (i, image) in obs.chunks_exact_mut(one).enumerate() {
-                    write_observation(&map, s.visits, s.t, s.boats, View::Ego(i), image);
-                }
-            }
-        }
+        write_network_observation(&s, s.boats, &mut obs);
         let start = Instant::now();
         ort.q_values(&obs, &mut q).map_err(|e| e.to_string())?;
         let ort_elapsed = start.elapsed();
@@ -159,16 +148,7 @@ fn run() -> Result<(), String> {
             .map_err(|e| e.to_string())?;
         let tract_allocs = region.change().allocations;
         let region = Region::new(GLOBAL);
-        match info.layout {
-            InputLayout::Shared => {
-                write_observation(&map, s.visits, s.t, s.boats, View::Shared, &mut obs);
-            }
-            InputLayout::PerBoat => {
-                for (i, image) in obs.chunks_exact_mut(one).enumerate() {
-                    write_observation(&map, s.visits, s.t, s.boats, View::Ego(i), image);
-                }
-            }
-        }
+        write_network_observation(&s, s.boats, &mut obs);
         let mut chosen = [Move::Stay; 8];
         deconflict(&map, s.boats, &q, &mut chosen[..agents]);
         let ours = region.change().allocations;

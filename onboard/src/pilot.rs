@@ -201,13 +201,7 @@ impl<P: Policy> Pilot<P> {
             });
         }
         let observation = &mut scratch[..want];
-        if want == one {
-            write_observation(s.map, s.visits, s.t, boats, View::Shared, observation);
-        } else if want == one * boats.len() {
-            for (i, image) in observation.chunks_exact_mut(one).enumerate() {
-                write_observation(s.map, s.visits, s.t, boats, View::Ego(i), image);
-            }
-        } else {
+        if !write_network_observation(s, boats, observation) {
             return Err(PilotError::Scratch {
                 needed: want,
                 found: one,
@@ -250,6 +244,23 @@ impl<P: Policy> Pilot<P> {
                 }
             }
         }
+    }
+}
+
+/// Writes the observation a network with `out.len()` inputs expects: one
+/// shared image, or one ego image per boat (the per-boat layout). Returns
+/// `false` (and writes nothing) for any other length.
+pub fn write_network_observation(s: &Situation<'_>, boats: &[BoatMark], out: &mut [f32]) -> bool {
+    let one = observation_len(s.map);
+    if out.len() == one {
+        write_observation(s.map, s.visits, s.t, boats, View::Shared, out).is_some()
+    } else if one > 0 && out.len() == one * boats.len() {
+        for (i, image) in out.chunks_exact_mut(one).enumerate() {
+            write_observation(s.map, s.visits, s.t, boats, View::Ego(i), image);
+        }
+        true
+    } else {
+        false
     }
 }
 

@@ -86,6 +86,9 @@ fn a_refused_model_gives_a_fallback_pilot_and_the_reason() {
     std::fs::remove_file(cut).ok();
 }
 
+/// A usable model decides through the network and the conflict rule: the
+/// shared image for DDQL, one ego image per boat for the per-boat (IDQL)
+/// layout; the reference computes the same by hand.
 #[test]
 fn a_usable_model_decides_through_the_network_and_the_conflict_rule() {
     let map = map14();
@@ -94,67 +97,37 @@ fn a_usable_model_decides_through_the_network_and_the_conflict_rule() {
         map: &map,
         agents: 3,
     };
-    let (mut p, error) = pilot::load(&model("ddql_n3"), expect, FallbackKind::LawnMower);
-    assert!(error.is_none(), "{error:?}");
-    let s = Situation {
-        map: &map,
-        visits: &visits,
-        t: 7,
-        boats: &boats,
-        avoid: None,
-    };
-    let mut scratch = vec![0.0; p.scratch_len(&map)];
-    let mut got = [Move::Stay; 3];
-    assert!(matches!(
-        p.decide(&s, &mut scratch, &mut got),
-        Decision::Network
-    ));
-
-    let mut reference = TractPolicy::load(&model("ddql_n3"), Some(expect)).unwrap();
-    let mut obs = vec![0.0; observation_len(&map)];
-    write_observation(&map, &visits, 7, &boats, View::Shared, &mut obs).unwrap();
-    let mut q = [[0.0; 8]; 3];
-    reference.q_values(&obs, &mut q).unwrap();
-    let mut want = [Move::Stay; 3];
-    deconflict(&map, &boats, &q, &mut want);
-    assert_eq!(got, want);
-}
-
-#[test]
-fn the_per_boat_model_gets_one_ego_image_per_boat() {
-    let map = map14();
-    let (visits, boats) = scene(&map);
-    let expect = Expectations {
-        map: &map,
-        agents: 3,
-    };
-    let (mut p, error) = pilot::load(&model("idql_n3"), expect, FallbackKind::Greedy);
-    assert!(error.is_none(), "{error:?}");
     let one = observation_len(&map);
-    assert_eq!(p.scratch_len(&map), 3 * one);
-    let s = Situation {
-        map: &map,
-        visits: &visits,
-        t: 7,
-        boats: &boats,
-        avoid: None,
-    };
-    let mut scratch = vec![0.0; 3 * one];
-    let mut got = [Move::Stay; 3];
-    assert!(matches!(
-        p.decide(&s, &mut scratch, &mut got),
-        Decision::Network
-    ));
-    let mut reference = TractPolicy::load(&model("idql_n3"), Some(expect)).unwrap();
-    let mut obs = vec![0.0; 3 * one];
-    for (i, image) in obs.chunks_exact_mut(one).enumerate() {
-        write_observation(&map, &visits, 7, &boats, View::Ego(i), image).unwrap();
+    for (name, per_boat) in [("ddql_n3", false), ("idql_n3", true)] {
+        let (mut p, error) = pilot::load(&model(name), expect, FallbackKind::LawnMower);
+        assert!(error.is_none(), "{error:?}");
+        assert_eq!(p.scratch_len(&map), if per_boat { 3 * one } else { one });
+        let s = Situation {
+            map: &map,
+            visits: &visits,
+            t: 7,
+            boats: &boats,
+            avoid: None,
+        };
+        let mut scratch = vec![0.0; p.scratch_len(&map)];
+        let mut got = [Move::Stay; 3];
+        assert!(matches!(
+            p.decide(&s, &mut scratch, &mut got),
+            Decision::Network
+        ));
+
+        let mut reference = TractPolicy::load(&model(name), Some(expect)).unwrap();
+        let mut obs = vec![0.0; p.scratch_len(&map)];
+        for (i, image) in obs.chunks_exact_mut(one).enumerate() {
+            let view = if per_boat { View::Ego(i) } else { View::Shared };
+            write_observation(&map, &visits, 7, &boats, view, image).unwrap();
+        }
+        let mut q = [[0.0; 8]; 3];
+        reference.q_values(&obs, &mut q).unwrap();
+        let mut want = [Move::Stay; 3];
+        deconflict(&map, &boats, &q, &mut want);
+        assert_eq!(got, want, "{name}");
     }
-    let mut q = [[0.0; 8]; 3];
-    reference.q_values(&obs, &mut q).unwrap();
-    let mut want = [Move::Stay; 3];
-    deconflict(&map, &boats, &q, &mut want);
-    assert_eq!(got, want);
 }
 
 /// A network that fails on the steps it is told to.
