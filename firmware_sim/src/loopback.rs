@@ -289,6 +289,7 @@ pub fn run_processes(
                 slot_ms: t.slot_ms,
                 repeats: t.repeats,
                 deadline_ms: t.deadline_ms,
+                digests: t.digests,
             },
             link: LinkToml::SimHub { hub: hub.clone() },
         })

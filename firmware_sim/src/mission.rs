@@ -130,6 +130,8 @@ pub struct BoatReport {
     pub fallback_decisions: u32,
     pub decisions_with_silent_peers: u32,
     pub careful_decisions: u32,
+    /// Cells whose visit state a peer's VisitDigest raised.
+    pub digest_cells_raised: u32,
     /// The model was refused at load: why (the boat patrolled on its fallback).
     pub model_refused: Option<String>,
 }
@@ -563,6 +565,7 @@ impl Recorder {
                     fallback_decisions: s.fallback_decisions,
                     decisions_with_silent_peers: s.decisions_with_silent_peers,
                     careful_decisions: s.careful_decisions,
+                    digest_cells_raised: s.digest_cells_raised,
                     model_refused: refused.get(i).cloned().flatten(),
                 }
             })

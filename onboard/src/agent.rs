@@ -73,28 +73,38 @@ pub struct Timing {
     pub repeats: u32,
     /// The decision deadline, after the start of the step.
     pub deadline_ms: u64,
+    /// One more round of slots in which each boat sends a VisitDigest
+    /// chunk (its cells' last visits and counts, cycling over the map).
+    pub digests: bool,
 }
 
 impl Timing {
     /// 15-minute steps (a diagonal between 1100 m cells is 1556 m, 778 s at
     /// 2 m/s), 3-second slots (a Hello and a Report back to back are 2.9 s
-    /// on air at SF12), each Report sent 3 times, the decision 90 s into the
-    /// step (after the slots of 8 boats: 72 s).
+    /// on air at SF12), each Report sent 3 times and one digest round, the
+    /// decision 100 s into the step (after the 4 rounds of 8 boats: 96 s;
+    /// 800 s are left to travel).
     pub const fn lora_default() -> Timing {
         Timing {
             t0_ms: 0,
             step_ms: 900_000,
             slot_ms: 3_000,
             repeats: 3,
-            deadline_ms: 90_000,
+            deadline_ms: 100_000,
+            digests: true,
         }
     }
 
     /// Whether the slots of `n` boats end before the deadline, and the
     /// deadline before the step's end.
     pub fn fits(&self, n: usize) -> bool {
-        let slots = self.slot_ms * (n as u64) * u64::from(self.repeats.max(1));
+        let slots = self.slot_ms * (n as u64) * u64::from(self.rounds());
         self.repeats >= 1 && slots <= self.deadline_ms && self.deadline_ms < self.step_ms
+    }
+
+    /// Slot rounds per step: the Report copies, and the digest round.
+    pub const fn rounds(&self) -> u32 {
+        self.repeats + self.digests as u32
     }
 
     fn step_start(&self, k: u32) -> u64 {
@@ -218,6 +228,8 @@ pub struct Stats {
     pub decisions_with_silent_peers: u32,
     /// Steps decided avoiding the cells a silent peer may reach.
     pub careful_decisions: u32,
+    /// Cells whose visit state a peer's digest raised.
+    pub digest_cells_raised: u32,
 }
 
 /// Something the boat must log.
@@ -491,7 +503,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                 }
                 Phase::Transmit(r) => {
                     self.transmit(now_ms, radio);
-                    self.phase = if r + 1 < self.config.timing.repeats {
+                    self.phase = if r + 1 < self.config.timing.rounds() {
                         Phase::Transmit(r + 1)
                     } else {
                         Phase::Decide
@@ -568,9 +580,12 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                 }
                 self.peer_epochs[boat] = Some(h.boot_epoch);
             }
-            // Digests are not merged yet: counts by max would not be
-            // idempotent with the per-(boat, step) counting of Reports.
-            Message::VisitDigest(_) => {}
+            Message::VisitDigest(d) => {
+                if let Some(step) = nearest_step(d.step, self.step) {
+                    let raised = self.view.merge_digest(map, step, &d);
+                    self.stats.digest_cells_raised += raised as u32;
+                }
+            }
         }
     }
 
@@ -629,6 +644,17 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
             return;
         };
         let first_slot = matches!(self.phase, Phase::Transmit(0));
+        if let Phase::Transmit(r) = self.phase
+            && r >= self.config.timing.repeats
+        {
+            // The digest round: one chunk, cycling over the map by step.
+            if self.own.dead_at.is_none() {
+                let chunks = FleetView::digest_chunks(&self.map).max(1);
+                let chunk = self.view.digest_chunk(&self.map, k, k as usize % chunks);
+                self.send(now_ms, radio, &Message::VisitDigest(chunk), false);
+            }
+            return;
+        }
         if first_slot && (!self.own.hello_sent || k.is_multiple_of(HELLO_EVERY)) {
             let hello = Message::Hello(Hello {
                 protocol_version: PROTOCOL_VERSION,

@@ -60,6 +60,13 @@ pub struct TimingToml {
     pub slot_ms: u64,
     pub repeats: u32,
     pub deadline_ms: u64,
+    /// A round of VisitDigest slots after the Reports.
+    #[serde(default = "yes")]
+    pub digests: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// How the boat reaches its radio, clock and sensors.
@@ -146,10 +153,11 @@ pub fn parse(text: &str) -> Result<BoatConfig, String> {
         slot_ms: t.slot_ms,
         repeats: t.repeats,
         deadline_ms: t.deadline_ms,
+        digests: t.digests,
     };
     if !timing.fits(usize::from(raw.fleet_size)) {
         return Err(
-            "timing: the slots (slot_ms × fleet_size × repeats) must end by deadline_ms, inside step_ms"
+            "timing: the slots (slot_ms × fleet_size × (repeats + digests)) must end by deadline_ms, inside step_ms"
                 .into(),
         );
     }

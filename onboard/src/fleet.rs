@@ -11,9 +11,13 @@
 //! * a silent peer is predicted with the fleet's own joint decisions (every
 //!   boat computes all heads), marked suspect after `suspect_after` silent
 //!   steps and presumed dead after `dead_after`;
-//! * dead boats (Farewell, or presumed) are painted dead and are obstacles.
+//! * dead boats (Farewell, or presumed) are painted dead and are obstacles;
+//! * VisitDigests raise a separate floor (max-merged last visit and count
+//!   per cell): the view's visit state is the max of its own counts and
+//!   that floor, so a digest heard twice, or overlapping visits learned
+//!   later from histories, never counts anything twice.
 
-use protocol::{Cell, Health, Move, Report};
+use protocol::{Cell, CellVisit, DIGEST_CELLS, Health, Move, Report, VisitDigest};
 
 use crate::capacity::{MAX_BOATS, MAX_CELLS};
 use crate::world::path::{UNREACHABLE, distances_to};
@@ -103,7 +107,10 @@ pub struct FleetView {
     me: usize,
     n: usize,
     config: ViewConfig,
+    /// Visits counted from positions, one per (boat, step).
     visits: VisitState,
+    /// What peers' digests said, max-merged: a lower bound of the truth.
+    floor: VisitState,
     peers: [Peer; MAX_BOATS],
     /// The joint decisions this boat took: `plans[s % TRACK] = (s, moves)`.
     plans: [Option<(u32, [Move; MAX_BOATS])>; TRACK],
@@ -134,6 +141,7 @@ impl FleetView {
             n: n.min(MAX_BOATS),
             config,
             visits: VisitState::new(max_idleness),
+            floor: VisitState::new(max_idleness),
             peers: [Peer::new(); MAX_BOATS],
             plans: [None; TRACK],
         }
@@ -147,9 +155,68 @@ impl FleetView {
         self.n
     }
 
-    /// The confirmed visit state (without predictions).
+    /// The visits counted from positions (without digests or predictions).
     pub fn visits(&self) -> &VisitState {
         &self.visits
+    }
+
+    /// The confirmed visit state into `out`: counted visits max-merged with
+    /// the digests' floor.
+    pub fn confirmed_visits(&self, map: &Map, out: &mut VisitState) {
+        out.clone_from(&self.visits);
+        for i in map.water_indices() {
+            out.merge(i, self.floor.last_visit(i), self.floor.visits(i));
+        }
+    }
+
+    /// Merges a peer's digest whose step rebuilds to `step`. Returns the
+    /// number of cells it raised.
+    pub fn merge_digest(&mut self, map: &Map, step: u32, digest: &VisitDigest) -> usize {
+        let mut raised = 0;
+        let cells = map
+            .water_indices()
+            .skip(usize::from(digest.first_water_cell))
+            .zip(digest.cells.iter());
+        for (i, cv) in cells {
+            let last = (cv.age != CellVisit::NEVER)
+                .then(|| step.checked_sub(u32::from(cv.age)))
+                .flatten();
+            let before = (self.floor.last_visit(i), self.floor.visits(i));
+            self.floor.merge(i, last, cv.visits);
+            if (self.floor.last_visit(i), self.floor.visits(i)) != before {
+                raised += 1;
+            }
+        }
+        raised
+    }
+
+    /// Chunk `chunk` (of [`FleetView::digest_chunks`]) of this view's
+    /// confirmed visit state at `step`.
+    pub fn digest_chunk(&self, map: &Map, step: u32, chunk: usize) -> VisitDigest {
+        let first = chunk * DIGEST_CELLS;
+        let mut cells = heapless::Vec::new();
+        for i in map.water_indices().skip(first).take(DIGEST_CELLS) {
+            let count = self.visits.visits(i).max(self.floor.visits(i));
+            let last = match (self.visits.last_visit(i), self.floor.last_visit(i)) {
+                (Some(a), Some(b)) => Some(a.max(b)),
+                (a, b) => a.or(b),
+            };
+            let age = last.map_or(CellVisit::NEVER, |l| {
+                step.saturating_sub(l).min(u32::from(CellVisit::NEVER) - 1) as u8
+            });
+            // At most DIGEST_CELLS cells are taken.
+            let _ = cells.push(CellVisit { age, visits: count });
+        }
+        VisitDigest {
+            step: step as u8,
+            first_water_cell: first as u16,
+            cells,
+        }
+    }
+
+    /// How many digest chunks cover `map`'s water.
+    pub fn digest_chunks(map: &Map) -> usize {
+        map.water_count().div_ceil(DIGEST_CELLS)
     }
 
     /// Boat `boat` was at `cell` at `step` (its own sensor, a launch plan,
@@ -326,7 +393,7 @@ impl FleetView {
         marks: &mut [BoatMark; MAX_BOATS],
         visits: &mut VisitState,
     ) -> usize {
-        visits.clone_from(&self.visits);
+        self.confirmed_visits(map, visits);
         for (boat, mark) in marks.iter_mut().enumerate().take(self.n) {
             let status = self.status(boat, step);
             let cell = self.believed_cell(map, boat, step);

@@ -72,6 +72,8 @@ pub struct StatsJson {
     pub fallback_decisions: u32,
     pub decisions_with_silent_peers: u32,
     pub careful_decisions: u32,
+    #[serde(default)]
+    pub digest_cells_raised: u32,
 }
 
 impl From<&crate::agent::Stats> for StatsJson {
@@ -89,6 +91,7 @@ impl From<&crate::agent::Stats> for StatsJson {
             fallback_decisions: s.fallback_decisions,
             decisions_with_silent_peers: s.decisions_with_silent_peers,
             careful_decisions: s.careful_decisions,
+            digest_cells_raised: s.digest_cells_raised,
         }
     }
 }
@@ -104,6 +107,7 @@ impl From<StatsJson> for crate::agent::Stats {
             fallback_decisions: s.fallback_decisions,
             decisions_with_silent_peers: s.decisions_with_silent_peers,
             careful_decisions: s.careful_decisions,
+            digest_cells_raised: s.digest_cells_raised,
             ..Default::default()
         };
         out.rejected.bad_mic = s.rejected_bad_mic;

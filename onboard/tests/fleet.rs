@@ -240,3 +240,39 @@ fn an_uncertain_view_avoids_where_peers_may_be() {
         .expect("a far water cell");
     assert!(!blocked[far]);
 }
+
+#[test]
+fn digests_raise_a_floor_that_never_counts_a_visit_twice() {
+    let map = map14();
+    // Boat 0 knows boat 1's walk; boat 2's view has only the launch plan.
+    let mut knows = view(&map);
+    let start = map.deploy_cells()[1];
+    let m = two_step_move(&map, start);
+    let a = map.target(start, m).unwrap();
+    let b = map.target(a, m).unwrap();
+    knows.merge_report(&map, 1, 10, 2, &report(2, b, &[m, m]));
+    let mut learns = FleetView::new(2, 3, 30, ViewConfig::default());
+    for (boat, &c) in map.deploy_cells()[..3].iter().enumerate() {
+        learns.record_position(&map, boat, 0, c);
+    }
+    let mut confirmed = VisitState::new(30);
+    let chunks = FleetView::digest_chunks(&map);
+    assert_eq!(chunks, map.water_count().div_ceil(16));
+    for chunk in 0..chunks {
+        let d = knows.digest_chunk(&map, 2, chunk);
+        assert!(learns.merge_digest(&map, 2, &d) <= d.cells.len());
+        // Twice: nothing more.
+        assert_eq!(learns.merge_digest(&map, 2, &d), 0);
+    }
+    learns.confirmed_visits(&map, &mut confirmed);
+    for c in [a, b] {
+        let i = map.index(c).unwrap();
+        assert_eq!(confirmed.visits(i), 1, "{c:?}");
+    }
+    assert_eq!(confirmed.last_visit(map.index(b).unwrap()), Some(2));
+    // The same visits learned later from a Report's history: still once.
+    learns.merge_report(&map, 1, 10, 2, &report(2, b, &[m, m]));
+    learns.confirmed_visits(&map, &mut confirmed);
+    assert_eq!(confirmed.visits(map.index(a).unwrap()), 1);
+    assert_eq!(confirmed.visits(map.index(b).unwrap()), 1);
+}
