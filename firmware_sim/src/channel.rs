@@ -30,6 +30,9 @@ pub enum Impairment {
         leave: f64,
         loss_bad: f64,
     },
+    /// Boats farther apart than this many cells (Chebyshev distance, the
+    /// positions at the start of the step) cannot hear each other.
+    Range(u8),
     /// Two groups of boats that cannot hear each other during steps
     /// `from..to` (boats listed in `a`, and the rest).
     Partition { a: Vec<u8>, from: u32, to: u32 },
@@ -67,7 +70,7 @@ impl ChannelSpec {
     }
 
     /// Parses `perfect` or impairments joined by `+`: `loss:P`,
-    /// `burst:ENTER:LEAVE[:LOSS_BAD]`, `partition:0,1:FROM-TO`,
+    /// `burst:ENTER:LEAVE[:LOSS_BAD]`, `range:CELLS`, `partition:0,1:FROM-TO`,
     /// `corrupt:P`, `dup:P`, `delay:MS`, `attack:P`.
     pub fn parse(text: &str, spreading_factor: u8) -> Result<ChannelSpec, String> {
         let mut spec = ChannelSpec::perfect(spreading_factor);
@@ -109,6 +112,11 @@ impl ChannelSpec {
                         .ok_or_else(|| format!("{part:?}: steps must be FROM-TO"))?;
                     Impairment::Partition { a, from, to }
                 }
+                ["range", cells] => Impairment::Range(
+                    cells
+                        .parse()
+                        .map_err(|_| format!("{part:?}: {cells:?} is not a number of cells"))?,
+                ),
                 ["corrupt", p] => Impairment::Corrupt(prob(p)?),
                 ["dup", p] => Impairment::Duplicate(prob(p)?),
                 ["delay", ms] => Impairment::Delay(
@@ -119,7 +127,7 @@ impl ChannelSpec {
                 _ => {
                     return Err(format!(
                         "unknown channel part {part:?} (perfect, loss:P, burst:ENTER:LEAVE[:LOSS], \
-                         partition:0,1:FROM-TO, corrupt:P, dup:P, delay:MS, attack:P)"
+                         range:CELLS, partition:0,1:FROM-TO, corrupt:P, dup:P, delay:MS, attack:P)"
                     ));
                 }
             };
@@ -144,6 +152,7 @@ impl fmt::Display for ChannelSpec {
                     leave,
                     loss_bad,
                 } => format!("burst:{enter}:{leave}:{loss_bad}"),
+                Impairment::Range(cells) => format!("range:{cells}"),
                 Impairment::Partition { a, from, to } => format!(
                     "partition:{}:{from}-{to}",
                     a.iter().map(u8::to_string).collect::<Vec<_>>().join(",")
@@ -204,6 +213,8 @@ pub struct Channel {
     transmissions: Vec<Transmission>,
     inbox: Vec<VecDeque<Delivery>>,
     captured: Vec<Vec<u8>>,
+    /// Where the boats are (for `Range`), set by the mission each step.
+    positions: Vec<protocol::Cell>,
     pub stats: ChannelStats,
 }
 
@@ -221,6 +232,7 @@ impl Channel {
             transmissions: Vec::new(),
             inbox: (0..n).map(|_| VecDeque::new()).collect(),
             captured: Vec::new(),
+            positions: Vec::new(),
             stats: ChannelStats {
                 frames_sent: vec![0; n],
                 bytes_sent: vec![0; n],
@@ -242,8 +254,22 @@ impl Channel {
         ((t_ms - self.t0_ms as f64).max(0.0) / self.step_ms as f64) as u32
     }
 
+    /// The boats' cells now (for the `Range` impairment).
+    pub fn set_positions(&mut self, cells: &[protocol::Cell]) {
+        self.positions = cells.to_vec();
+    }
+
     fn partitioned(&self, from: usize, to: usize, step: u32) -> bool {
         self.spec.impairments.iter().any(|i| match i {
+            Impairment::Range(cells) => match (self.positions.get(from), self.positions.get(to)) {
+                (Some(a), Some(b)) => {
+                    let d = (i32::from(a.row) - i32::from(b.row))
+                        .abs()
+                        .max((i32::from(a.col) - i32::from(b.col)).abs());
+                    d > i32::from(*cells)
+                }
+                _ => false,
+            },
             Impairment::Partition { a, from: f, to: t } if (*f..*t).contains(&step) => {
                 a.contains(&(from as u8)) != a.contains(&(to as u8))
             }

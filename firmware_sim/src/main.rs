@@ -80,7 +80,7 @@ struct MissionArgs {
     #[command(flatten)]
     fleet: FleetArgs,
     /// perfect, or impairments joined by +: loss:P, burst:ENTER:LEAVE[:LOSS],
-    /// partition:0,1:FROM-TO, corrupt:P, dup:P, delay:MS, attack:P.
+    /// range:CELLS, partition:0,1:FROM-TO, corrupt:P, dup:P, delay:MS, attack:P.
     #[arg(long, default_value = "perfect")]
     channel: String,
     #[arg(long, default_value_t = 0)]

@@ -403,6 +403,8 @@ pub(crate) fn drive(
             v.charge = charge_of(&env, i);
             v.commanded = None;
         }
+        let cells: Vec<Cell> = env.boats().iter().map(|b| b.cell).collect();
+        channel.set_positions(&cells);
         // Simulated time: always the earliest due boat (ties by id).
         while let Some((i, now)) = next
             .iter()

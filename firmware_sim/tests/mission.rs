@@ -125,7 +125,13 @@ fn duplicates_and_reordering_count_each_visit_once() {
 #[test]
 fn lossy_channels_keep_patrolling_without_stale_view_collisions() {
     let map = map14();
-    for channel in ["loss:0.3", "loss:0.5", "burst:0.1:0.3", "partition:0:5-12"] {
+    for channel in [
+        "loss:0.3",
+        "loss:0.5",
+        "burst:0.1:0.3",
+        "partition:0:5-12",
+        "range:4",
+    ] {
         for seed in 0..4u64 {
             let mut spec = MissionSpec::new(3, model("ddql_n3"), seed);
             spec.channel = ChannelSpec::parse(channel, 9).unwrap();
