@@ -15,6 +15,8 @@ pub struct MapFile {
     pub name: String,
     pub dir: PathBuf,
     pub map: Box<Map>,
+    /// Where the grid lies on Earth (`[geo]` of `map.toml`), if surveyed.
+    pub geo: Option<crate::world::geo::GeoFrame>,
 }
 
 /// Why a map folder could not be loaded.
@@ -54,6 +56,18 @@ struct MapToml {
     name: String,
     cell_size_m: f32,
     deploy: Vec<[u8; 2]>,
+    #[serde(default)]
+    geo: Option<GeoToml>,
+}
+
+/// `[geo]`: the latitude/longitude of the north-west corner of cell (0, 0)
+/// and the bearing of the grid's "up" axis.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GeoToml {
+    origin: [f64; 2],
+    #[serde(default)]
+    rotation_deg: f64,
 }
 
 fn read(path: PathBuf) -> Result<String, MapFileError> {
@@ -87,10 +101,29 @@ pub fn load(dir: &Path) -> Result<MapFile, MapFileError> {
             error,
         }
     })?;
+    let geo = match &config.geo {
+        None => None,
+        Some(g) => Some(
+            crate::world::geo::GeoFrame::new(
+                g.origin[0],
+                g.origin[1],
+                g.rotation_deg,
+                f64::from(config.cell_size_m),
+            )
+            .ok_or_else(|| MapFileError::Config {
+                path: dir.join("map.toml"),
+                message: format!(
+                    "geo: origin {:?} / rotation_deg {} is not a valid position and bearing",
+                    g.origin, g.rotation_deg
+                ),
+            })?,
+        ),
+    };
     Ok(MapFile {
         name: config.name,
         dir,
         map: Box::new(map),
+        geo,
     })
 }
 

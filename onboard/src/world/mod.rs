@@ -2,6 +2,7 @@
 //! bookkeeping, the observation image and the reward pieces. The simulator,
 //! the trainer (through the simulator) and the boat all call these.
 
+pub mod geo;
 pub mod map;
 pub mod observation;
 pub mod path;
