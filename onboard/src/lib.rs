@@ -22,6 +22,7 @@ pub mod model;
 pub mod ort_runtime;
 pub mod pilot;
 pub mod policy;
+pub mod radio;
 #[cfg(feature = "std")]
 pub mod sim_link;
 pub mod world;
