@@ -97,38 +97,68 @@ impl Processes {
         Ok(())
     }
 
-    /// Waits for `Ready` from boat `i`; returns its address.
+    /// Waits for `Ready` from boat `wanted`, failing fast (with the last
+    /// line of its log) if its process exits first.
     fn await_ready(&mut self, wanted: usize) -> Result<(), String> {
         let mut buf = vec![0u8; 65_536];
-        loop {
-            let (n, from) = self
-                .socket
-                .recv_from(&mut buf)
-                .map_err(|e| format!("boat {wanted} did not start (see its log): {e}"))?;
-            if let Ok(BoatMessage::Ready { boat_id, .. }) = serde_json::from_slice(&buf[..n]) {
-                let id = usize::from(boat_id);
-                if id == wanted {
-                    if id < self.addrs.len() {
-                        self.addrs[id] = from;
-                    } else {
-                        self.addrs.push(from);
-                    }
-                    return Ok(());
-                }
+        let started = std::time::Instant::now();
+        self.socket
+            .set_read_timeout(Some(Duration::from_millis(100)))
+            .map_err(io("hub socket"))?;
+        let result = loop {
+            if let Ok(Some(status)) = self.children[wanted].try_wait() {
+                let log = std::fs::read_to_string(
+                    self.loopback.workdir.join(format!("boat{wanted}.log")),
+                )
+                .unwrap_or_default();
+                let last = log
+                    .lines()
+                    .rev()
+                    .find(|l| !l.trim().is_empty())
+                    .unwrap_or("");
+                break Err(format!(
+                    "boat {wanted} exited ({status}) before it was ready: {last}"
+                ));
             }
-        }
+            if started.elapsed() > REPLY_TIMEOUT {
+                break Err(format!(
+                    "boat {wanted} did not start within {REPLY_TIMEOUT:?}"
+                ));
+            }
+            let Ok((n, from)) = self.socket.recv_from(&mut buf) else {
+                continue;
+            };
+            if let Ok(BoatMessage::Ready { boat_id, .. }) = serde_json::from_slice(&buf[..n])
+                && usize::from(boat_id) == wanted
+            {
+                if wanted < self.addrs.len() {
+                    self.addrs[wanted] = from;
+                } else {
+                    self.addrs.push(from);
+                }
+                break Ok(());
+            }
+        };
+        self.socket
+            .set_read_timeout(Some(REPLY_TIMEOUT))
+            .map_err(io("hub socket"))?;
+        result
     }
 
     fn send(&self, i: usize, m: &HubMessage) -> Result<(), String> {
         let bytes = serde_json::to_vec(m).map_err(|e| e.to_string())?;
+        let to = *self
+            .addrs
+            .get(i)
+            .ok_or_else(|| format!("boat {i} never said it was ready"))?;
         self.socket
-            .send_to(&bytes, self.addrs[i])
+            .send_to(&bytes, to)
             .map(|_| ())
             .map_err(io("hub send"))
     }
 
     fn stop(&mut self) {
-        for i in 0..self.children.len() {
+        for i in 0..self.addrs.len() {
             let _ = self.send(i, &HubMessage::Stop);
         }
         for child in &mut self.children {
@@ -193,7 +223,7 @@ impl Fleet for Processes {
                 .socket
                 .recv_from(&mut buf)
                 .map_err(|e| format!("boat {i} did not answer (see its log): {e}"))?;
-            if from != self.addrs[i] {
+            if Some(&from) != self.addrs.get(i) {
                 continue;
             }
             match serde_json::from_slice(&buf[..n]) {
