@@ -264,6 +264,18 @@ mod loopback {
     }
 
     #[test]
+    fn a_boat_process_that_dies_at_start_is_an_error_not_a_hang() {
+        let map = map14();
+        let spec = MissionSpec::new(3, model("ddql_n3"), 1);
+        let mut lb = loopback("dies", None);
+        lb.onboard = std::path::PathBuf::from("/bin/false");
+        let started = std::time::Instant::now();
+        let e = run_processes(map, &spec, &lb).unwrap_err();
+        assert!(e.contains("boat 0 exited"), "{e}");
+        assert!(started.elapsed() < std::time::Duration::from_secs(10));
+    }
+
+    #[test]
     fn a_killed_and_restarted_boat_rejoins_and_its_old_frames_stay_rejected() {
         let map = map14();
         let mut spec = MissionSpec::new(3, model("ddql_n3"), 3);
