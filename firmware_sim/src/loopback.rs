@@ -10,7 +10,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use onboard::agent::Stats;
-use onboard::boat_config::{BoatToml, LinkToml, TimingToml};
+use onboard::boat_config::{BoatToml, LinkToml};
 use onboard::protocol::{Cell, Move};
 use onboard::sim_link::{BoatMessage, HubMessage, HubPoll};
 use onboard::world::{BoatMark, Map};
@@ -257,7 +257,7 @@ impl Fleet for Processes {
                 })
                 .collect(),
         );
-        self.stats[i] = reply.stats.into();
+        self.stats[i] = reply.stats;
         Ok(reply.next_ms)
     }
 
@@ -313,14 +313,7 @@ pub fn run_processes(
             mission_steps: spec.steps,
             launch: launch.clone(),
             join: false,
-            timing: TimingToml {
-                t0_ms: t.t0_ms,
-                step_ms: t.step_ms,
-                slot_ms: t.slot_ms,
-                repeats: t.repeats,
-                deadline_ms: t.deadline_ms,
-                digests: t.digests,
-            },
+            timing: t,
             link: LinkToml::SimHub { hub: hub.clone() },
         })
         .collect();

@@ -311,11 +311,13 @@ fn rollout(args: RolloutArgs) -> Result<(), String> {
         .map_err(|e| format!("cannot write {}: {e}", args.out.display()))
 }
 
-fn mission_spec(
-    fleet: &FleetArgs,
-    channel: &str,
-    seed: u64,
-) -> Result<(Arc<onboard::world::Map>, MissionSpec), String> {
+/// The map of a mission (loaded once per command).
+fn fleet_map(fleet: &FleetArgs) -> Result<Arc<onboard::world::Map>, String> {
+    let file = map_file::load(&map_file::resolve(&fleet.map)).map_err(|e| e.to_string())?;
+    Ok(Arc::from(file.map))
+}
+
+fn mission_spec(fleet: &FleetArgs, channel: &str, seed: u64) -> Result<MissionSpec, String> {
     if fleet.runner != "inprocess" && fleet.runner != "processes" {
         return Err(format!(
             "--runner {:?}: expected inprocess or processes",
@@ -328,7 +330,6 @@ fn mission_spec(
             fleet.sf
         ));
     }
-    let file = map_file::load(&map_file::resolve(&fleet.map)).map_err(|e| e.to_string())?;
     let policy = PolicySpec::parse(&fleet.policy).map_err(|e| format!("--policy: {e}"))?;
     let mut spec = MissionSpec::new(fleet.agents, policy, seed);
     spec.channel = ChannelSpec::parse(channel, fleet.sf).map_err(|e| format!("--channel: {e}"))?;
@@ -343,7 +344,7 @@ fn mission_spec(
             fleet.agents
         ));
     }
-    Ok((Arc::from(file.map), spec))
+    Ok(spec)
 }
 
 fn print_summary(r: &MissionReport) {
@@ -436,7 +437,8 @@ fn parse_restart(text: &str) -> Result<(usize, u32), String> {
 }
 
 fn run_mission(args: MissionArgs) -> Result<(), String> {
-    let (map, mut spec) = mission_spec(&args.fleet, &args.channel, args.seed)?;
+    let mut spec = mission_spec(&args.fleet, &args.channel, args.seed)?;
+    let map = fleet_map(&args.fleet)?;
     spec.progress = !args.json;
     let restart = args.restart.as_deref().map(parse_restart).transpose()?;
     let report = run_any(
@@ -489,13 +491,14 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
         "kind,loss,seed,reward,perfect_reward,collisions,stale_view_collisions,movement_failure_collisions,view_divergence\n",
     );
     let mut series = Vec::new();
+    let map = fleet_map(&args.fleet)?;
     let mut perfect = Vec::new();
     for seed in 0..args.seeds {
-        let (map, spec) = mission_spec(&args.fleet, "perfect", seed)?;
-        perfect.push(run_any(&args.fleet, map, &spec, None, None)?.reward);
+        let spec = mission_spec(&args.fleet, "perfect", seed)?;
+        perfect.push(run_any(&args.fleet, map.clone(), &spec, None, None)?);
     }
     let perfect_mean: f64 =
-        perfect.iter().map(|&r| f64::from(r)).sum::<f64>() / perfect.len().max(1) as f64;
+        perfect.iter().map(|r| f64::from(r.reward)).sum::<f64>() / perfect.len().max(1) as f64;
     println!("kind   loss  mean_reward  retention  collisions  stale_view");
     for kind in kinds {
         let mut points = Vec::new();
@@ -512,15 +515,20 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
             };
             let (mut sum, mut collisions, mut stale) = (0.0f64, 0u32, 0u32);
             for seed in 0..args.seeds {
-                let (map, spec) = mission_spec(&args.fleet, &channel, seed)?;
-                let r = run_any(&args.fleet, map, &spec, None, None)?;
+                // Loss 0 is the perfect channel already run above.
+                let r = if channel == "perfect" {
+                    perfect[seed as usize].clone()
+                } else {
+                    let spec = mission_spec(&args.fleet, &channel, seed)?;
+                    run_any(&args.fleet, map.clone(), &spec, None, None)?
+                };
                 sum += f64::from(r.reward);
                 collisions += r.collisions;
                 stale += r.collisions_stale_view;
                 csv.push_str(&format!(
                     "{kind},{loss},{seed},{},{},{},{},{},{}\n",
                     r.reward,
-                    perfect[seed as usize],
+                    perfect[seed as usize].reward,
                     r.collisions,
                     r.collisions_stale_view,
                     r.collisions_movement_failure,

@@ -235,13 +235,7 @@ fn pilot_for(spec: &MissionSpec, map: &Map) -> (Pilot<TractPolicy>, [u8; 4], Opt
                 agents: spec.agents,
             };
             let (pilot, error) = onboard::pilot::load(path, expect, spec.fallback);
-            let fingerprint = std::fs::read(path)
-                .map(|b| {
-                    use sha2::Digest;
-                    let d = sha2::Sha256::digest(&b);
-                    [d[0], d[1], d[2], d[3]]
-                })
-                .unwrap_or([0; 4]);
+            let fingerprint = onboard::model::short_fingerprint(path);
             (pilot, fingerprint, error.map(|e| e.to_string()))
         }
     }
@@ -320,10 +314,12 @@ pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport,
     let n = spec.agents;
     let launch: heapless::Vec<Cell, { onboard::capacity::MAX_BOATS }> =
         env.boats().iter().map(|b| b.cell).collect();
+    // One load and plan for the fleet; each boat gets its own session.
+    let (pilot, model_fingerprint, error) = pilot_for(spec, &map);
     let mut agents: Vec<SimAgent> = Vec::with_capacity(n);
     let mut refused = Vec::with_capacity(n);
     for me in 0..n {
-        let (pilot, model_fingerprint, error) = pilot_for(spec, &map);
+        let pilot = pilot.clone();
         let scratch = vec![0.0f32; pilot.scratch_len(&map)];
         let config = AgentConfig {
             me: me as u8,
@@ -340,7 +336,7 @@ pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport,
         let agent = Agent::new(config, map.clone(), pilot, scratch, spec.steps)
             .map_err(|e| format!("boat {me}: {e}"))?;
         agents.push(agent);
-        refused.push(error);
+        refused.push(error.clone());
     }
     let mut fleet = InProcess { agents };
     drive(env, spec, &mut fleet, "inprocess", refused)

@@ -59,10 +59,17 @@ pub trait Vessel {
     fn command(&mut self, waypoint: Cell);
 }
 
-/// When things happen within a step, in milliseconds.
+/// When things happen within a step, in milliseconds (the `[timing]`
+/// table of `boat.toml` with `std`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "std",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Timing {
     /// Start of step 0 (on the shared clock).
+    #[cfg_attr(feature = "std", serde(default))]
     pub t0_ms: u64,
     /// Length of a step.
     pub step_ms: u64,
@@ -75,7 +82,13 @@ pub struct Timing {
     pub deadline_ms: u64,
     /// One more round of slots in which each boat sends a VisitDigest
     /// chunk (its cells' last visits and counts, cycling over the map).
+    #[cfg_attr(feature = "std", serde(default = "digests_default"))]
     pub digests: bool,
+}
+
+#[cfg(feature = "std")]
+fn digests_default() -> bool {
+    true
 }
 
 impl Timing {
@@ -169,6 +182,7 @@ impl core::fmt::Display for ConfigError {
 
 /// Frames the agent rejected, by reason.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "std", derive(serde::Serialize, serde::Deserialize))]
 pub struct Rejected {
     /// Bad MIC: corrupted on air, or forged.
     pub bad_mic: u32,
@@ -216,6 +230,7 @@ impl Rejected {
 
 /// What an agent did, for its log and the mission report.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "std", derive(serde::Serialize, serde::Deserialize))]
 pub struct Stats {
     pub frames_sent: u32,
     pub bytes_sent: u32,

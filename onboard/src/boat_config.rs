@@ -39,7 +39,7 @@ pub struct BoatToml {
     /// Join a mission under way (after a reboot) instead of starting at step 0.
     #[serde(default)]
     pub join: bool,
-    pub timing: TimingToml,
+    pub timing: Timing,
     pub link: LinkToml,
 }
 
@@ -49,24 +49,6 @@ fn one() -> u16 {
 
 fn lawnmower() -> String {
     "lawnmower".into()
-}
-
-#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct TimingToml {
-    #[serde(default)]
-    pub t0_ms: u64,
-    pub step_ms: u64,
-    pub slot_ms: u64,
-    pub repeats: u32,
-    pub deadline_ms: u64,
-    /// A round of VisitDigest slots after the Reports.
-    #[serde(default = "yes")]
-    pub digests: bool,
-}
-
-fn yes() -> bool {
-    true
 }
 
 /// How the boat reaches its radio, clock and sensors.
@@ -146,15 +128,7 @@ pub fn parse(text: &str) -> Result<BoatConfig, String> {
         .iter()
         .map(|&[row, col]| Cell::new(row, col))
         .collect();
-    let t = raw.timing;
-    let timing = Timing {
-        t0_ms: t.t0_ms,
-        step_ms: t.step_ms,
-        slot_ms: t.slot_ms,
-        repeats: t.repeats,
-        deadline_ms: t.deadline_ms,
-        digests: t.digests,
-    };
+    let timing = raw.timing;
     if !timing.fits(usize::from(raw.fleet_size)) {
         return Err(
             "timing: the slots (slot_ms × fleet_size × (repeats + digests)) must end by deadline_ms, inside step_ms"

@@ -369,17 +369,34 @@ impl FleetView {
     /// move the map refuses, or one into a boat, is a stay). Dead boats stay
     /// where they were last known.
     pub fn believed_cell(&self, map: &Map, boat: usize, step: u32) -> Option<Cell> {
-        let peer = self.peers.get(boat)?;
-        let (s, mut cell) = peer.known?;
+        let (_, known) = self.peers.get(boat)?.known?;
         if matches!(self.status(boat, step), PeerStatus::Dead) {
-            return Some(cell);
+            return Some(known);
         }
-        for t in s..step {
+        Some(
+            self.predicted_path(map, boat, step)
+                .last()
+                .map_or(known, |(_, c)| c),
+        )
+    }
+
+    /// The cells `boat` is predicted at after its last confirmed step, up
+    /// to `step`: `(t, cell)` for each step `t` it was silent in, along
+    /// this boat's own joint decisions (a move the map refuses is a stay).
+    fn predicted_path<'a>(
+        &'a self,
+        map: &'a Map,
+        boat: usize,
+        step: u32,
+    ) -> impl Iterator<Item = (u32, Cell)> + 'a {
+        let known = self.peers.get(boat).and_then(|p| p.known);
+        let (from, mut cell) = known.map_or((step, Cell::new(0, 0)), |k| k);
+        (from..step).map(move |t| {
             if let Some(next) = map.target(cell, self.plan(t, boat)) {
                 cell = next;
             }
-        }
-        Some(cell)
+            (t + 1, cell)
+        })
     }
 
     /// Writes the fleet as this boat believes it at `step` into `marks`
@@ -412,15 +429,10 @@ impl FleetView {
                 },
             };
             // Predicted visits of a silent peer, for this decision only.
-            if let (PeerStatus::Silent(_) | PeerStatus::Suspect(_), Some((s, mut c))) =
-                (status, self.peers[boat].known)
-            {
-                for t in s..step {
-                    if let Some(next) = map.target(c, self.plan(t, boat)) {
-                        c = next;
-                    }
+            if matches!(status, PeerStatus::Silent(_) | PeerStatus::Suspect(_)) {
+                for (t, c) in self.predicted_path(map, boat, step) {
                     if let Some(i) = map.index(c) {
-                        visits.visit(i, t + 1);
+                        visits.visit(i, t);
                     }
                 }
             }

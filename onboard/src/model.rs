@@ -216,6 +216,17 @@ fn number<T: std::str::FromStr>(
     })
 }
 
+/// The first 4 bytes of the SHA-256 of the model file at `path`, as the
+/// Hello announces it (zeros if the file cannot be read).
+pub fn short_fingerprint(path: &Path) -> [u8; 4] {
+    std::fs::read(path)
+        .map(|b| {
+            let d = Sha256::digest(&b);
+            [d[0], d[1], d[2], d[3]]
+        })
+        .unwrap_or([0; 4])
+}
+
 /// A contract-checked model with its batch-1 tract plan and the plan's
 /// state, built once and reused by every call.
 pub struct TractPolicy {
@@ -225,6 +236,18 @@ pub struct TractPolicy {
     /// reference, which tract drops by the end of the run.
     input: Arc<Tensor>,
     state: TypedSimpleState,
+}
+
+/// A second session on the same plan (the plan is shared, the state and
+/// the input tensor are the clone's own): one load for a fleet of boats.
+impl Clone for TractPolicy {
+    fn clone(&self) -> Self {
+        TractPolicy {
+            info: self.info.clone(),
+            input: Arc::new(self.input.as_ref().clone()),
+            state: self.state.clone(),
+        }
+    }
 }
 
 impl fmt::Debug for TractPolicy {

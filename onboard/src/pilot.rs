@@ -90,6 +90,7 @@ pub enum Decision<E> {
 }
 
 /// Decides every boat's move from a [`Situation`].
+#[derive(Clone)]
 pub struct Pilot<P> {
     network: Option<P>,
     fallback: FallbackKind,

@@ -14,9 +14,8 @@ use onboard::map_file;
 use onboard::model::Expectations;
 use onboard::pilot::{self, Pilot};
 use onboard::protocol::{Cell, MAX_FRAME_LEN};
-use onboard::sim_link::{BoatMessage, BoatReply, HubMessage, StatsJson};
+use onboard::sim_link::{BoatMessage, BoatReply, HubMessage};
 use onboard::world::Map;
-use sha2::{Digest, Sha256};
 
 /// How long the boat waits for its hub before giving up.
 const HUB_TIMEOUT: Duration = Duration::from_secs(30);
@@ -98,13 +97,7 @@ pub fn run(config: &Path) -> Result<(), String> {
                     cfg.fallback.name()
                 );
             }
-            let fingerprint = std::fs::read(path)
-                .map(|b| {
-                    let d = Sha256::digest(&b);
-                    [d[0], d[1], d[2], d[3]]
-                })
-                .unwrap_or([0; 4]);
-            (pilot, fingerprint)
+            (pilot, onboard::model::short_fingerprint(path))
         }
         None => {
             eprintln!(
@@ -227,7 +220,7 @@ where
                 .map(|m| (m.cell.row, m.cell.col, m.dead))
                 .collect(),
             events,
-            stats: StatsJson::from(agent.stats()),
+            stats: *agent.stats(),
         };
         send(&BoatMessage::Reply(reply))?;
     }
