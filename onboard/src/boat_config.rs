@@ -7,6 +7,9 @@ use protocol::{Cell, FleetKey};
 use serde::{Deserialize, Serialize};
 
 use crate::agent::Timing;
+use crate::autopilot::AutopilotSettings;
+use crate::radio::RadioSettings;
+use crate::world::geo::GeoFrame;
 use crate::fleet::ViewConfig;
 use crate::pilot::FallbackKind;
 
@@ -41,6 +44,15 @@ pub struct BoatToml {
     pub join: bool,
     pub timing: Timing,
     pub link: LinkToml,
+    /// The autopilot (absent: the `sim-hub` link is the position source).
+    #[serde(default)]
+    pub autopilot: Option<AutopilotToml>,
+    /// Where the map lies on Earth, when `map.toml` has no `[geo]`.
+    #[serde(default)]
+    pub geo: Option<GeoToml>,
+    /// The LoRa settings of a real radio (and of its duty-cycle governor).
+    #[serde(default)]
+    pub radio: Option<RadioToml>,
 }
 
 fn one() -> u16 {
@@ -58,6 +70,87 @@ pub enum LinkToml {
     /// The simulator's hub over UDP: it is the radio, the clock and the
     /// position and battery source (`docs/fleet.md`, loopback missions).
     SimHub { hub: String },
+    /// Frames as UDP datagrams (a Wi-Fi or Ethernet bench fleet): sent to
+    /// every address in `peers`, received on `bind`. The clock is the
+    /// system clock.
+    Udp { bind: String, peers: Vec<String> },
+    /// A LoRa modem on a serial port (Ebyte E22 / RN2483 class in
+    /// transparent mode), frames COBS-framed.
+    UartModem { device: PathBuf, baud: u32 },
+    /// An SX1262 on SPI (`/dev/spidevB.C`) with BUSY, DIO1 and RESET on
+    /// lines of a GPIO chip (`/dev/gpiochipN`).
+    Sx126x {
+        spi: PathBuf,
+        gpio_chip: PathBuf,
+        busy_line: u32,
+        dio1_line: u32,
+        reset_line: u32,
+    },
+}
+
+/// `[autopilot]`: MAVLink 2 to ArduPilot.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AutopilotToml {
+    /// `udpin:ADDR:PORT`, `udpout:ADDR:PORT` or `serial:DEVICE:BAUD`.
+    pub endpoint: String,
+    #[serde(default)]
+    pub system_id: Option<u8>,
+    #[serde(default)]
+    pub target_system: Option<u8>,
+    #[serde(default)]
+    pub guided_mode: Option<u32>,
+    #[serde(default)]
+    pub lost_after_ms: Option<u64>,
+    #[serde(default)]
+    pub border_band_m: Option<f64>,
+    #[serde(default)]
+    pub full_battery_steps: Option<u32>,
+}
+
+/// `[geo]`: the latitude/longitude of the north-west corner of cell (0, 0)
+/// and the bearing of the grid's rows (as in `map.toml`).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GeoToml {
+    pub origin: [f64; 2],
+    #[serde(default)]
+    pub rotation_deg: f64,
+}
+
+/// `[radio]`: what the radio is set to.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RadioToml {
+    pub frequency_hz: u32,
+    pub spreading_factor: u8,
+    #[serde(default = "bw125")]
+    pub bandwidth_hz: u32,
+    /// 4/(4 + coding_rate).
+    #[serde(default = "cr1")]
+    pub coding_rate: u8,
+    pub power_dbm: i8,
+    #[serde(default = "preamble8")]
+    pub preamble_symbols: u16,
+    /// The TCXO supply on DIO3 in millivolts (SX126x modules with one).
+    #[serde(default)]
+    pub tcxo_mv: Option<u16>,
+    /// The regional duty-cycle limit in percent (EU868 g1: 1).
+    #[serde(default = "one_percent")]
+    pub duty_cycle_percent: f64,
+}
+
+fn bw125() -> u32 {
+    125_000
+}
+fn cr1() -> u8 {
+    1
+}
+fn preamble8() -> u16 {
+    8
+}
+fn one_percent() -> f64 {
+    1.0
 }
 
 /// A validated configuration.
@@ -69,6 +162,10 @@ pub struct BoatConfig {
     pub timing: Timing,
     pub launch: heapless::Vec<Cell, { crate::capacity::MAX_BOATS }>,
     pub view: ViewConfig,
+    /// The autopilot's settings, when there is one.
+    pub autopilot: Option<AutopilotSettings>,
+    /// The radio's settings, validated (real radio links).
+    pub radio: Option<RadioSettings>,
 }
 
 /// Reads and validates `path`; the error names the file and the key.
@@ -138,12 +235,103 @@ pub fn parse(text: &str) -> Result<BoatConfig, String> {
     if raw.mission_steps == 0 {
         return Err("mission_steps: must be at least 1".into());
     }
+    let autopilot = raw.autopilot.as_ref().map(|a| {
+        let d = AutopilotSettings::default();
+        AutopilotSettings {
+            system_id: a.system_id.unwrap_or(d.system_id),
+            target_system: a.target_system,
+            guided_mode: a.guided_mode.unwrap_or(d.guided_mode),
+            lost_after_ms: a.lost_after_ms.unwrap_or(d.lost_after_ms),
+            border_band_m: a.border_band_m.unwrap_or(d.border_band_m),
+            full_battery_steps: a.full_battery_steps.unwrap_or(d.full_battery_steps),
+            step_ms: timing.step_ms,
+            ..d
+        }
+    });
+    if let Some(a) = &autopilot {
+        if a.lost_after_ms == 0 {
+            return Err("autopilot.lost_after_ms: must be above 0".into());
+        }
+        if !(a.border_band_m.is_finite() && a.border_band_m >= 0.0) {
+            return Err("autopilot.border_band_m: must be a distance ≥ 0".into());
+        }
+        if a.full_battery_steps == 0 {
+            return Err("autopilot.full_battery_steps: must be at least 1".into());
+        }
+    }
+    let real_radio = matches!(raw.link, LinkToml::UartModem { .. } | LinkToml::Sx126x { .. });
+    let radio = match (&raw.radio, real_radio) {
+        (Some(r), _) => Some(radio_settings(r)?),
+        (None, true) => {
+            return Err("radio: a uart-modem or sx126x link needs a [radio] table (frequency_hz, spreading_factor, power_dbm)".into());
+        }
+        (None, false) => None,
+    };
+    if !matches!(raw.link, LinkToml::SimHub { .. }) && autopilot.is_none() {
+        return Err(
+            "autopilot: a boat on a real link needs its autopilot (an [autopilot] table with endpoint)"
+                .into(),
+        );
+    }
+    if let Some(g) = &raw.geo {
+        // The cell size comes from the map; any positive one checks the rest.
+        if GeoFrame::new(g.origin[0], g.origin[1], g.rotation_deg, 1.0).is_none() {
+            return Err(format!(
+                "geo: origin {:?} / rotation_deg {} is not a valid position and bearing",
+                g.origin, g.rotation_deg
+            ));
+        }
+    }
     Ok(BoatConfig {
         key: FleetKey(key),
         fallback,
         timing,
         launch,
         view: ViewConfig::default(),
+        autopilot,
+        radio,
         raw,
     })
+}
+
+/// The map's place on Earth: `boat.toml`'s `[geo]` or `map.toml`'s; both
+/// present must agree.
+pub fn geo_frame(cfg: &BoatConfig, map_geo: Option<GeoFrame>, cell_size_m: f64) -> Result<Option<GeoFrame>, String> {
+    let ours = match &cfg.raw.geo {
+        None => None,
+        Some(g) => Some(
+            GeoFrame::new(g.origin[0], g.origin[1], g.rotation_deg, cell_size_m)
+                .ok_or_else(|| format!("geo: origin {:?} is not valid", g.origin))?,
+        ),
+    };
+    match (ours, map_geo) {
+        (Some(a), Some(b)) if a != b => Err(format!(
+            "geo: boat.toml puts the map at {:?} (rotation {}°), map.toml at {:?} (rotation {}°); keep one",
+            [a.origin_lat, a.origin_lon],
+            a.rotation_deg,
+            [b.origin_lat, b.origin_lon],
+            b.rotation_deg
+        )),
+        (a, b) => Ok(a.or(b)),
+    }
+}
+
+/// `[radio]` validated; the error names the key.
+fn radio_settings(r: &RadioToml) -> Result<RadioSettings, String> {
+    let lora = protocol::lora::LoraParams {
+        spreading_factor: r.spreading_factor,
+        bandwidth_hz: r.bandwidth_hz,
+        coding_rate: r.coding_rate,
+        preamble_symbols: r.preamble_symbols,
+        explicit_header: true,
+        crc: true,
+    };
+    if !(r.duty_cycle_percent > 0.0 && r.duty_cycle_percent <= 100.0) {
+        return Err(format!(
+            "radio.duty_cycle_percent: {} is not in (0, 100]",
+            r.duty_cycle_percent
+        ));
+    }
+    RadioSettings::new(r.frequency_hz, lora, r.power_dbm, r.tcxo_mv, r.duty_cycle_percent)
+        .map_err(|e| format!("radio.{e}"))
 }

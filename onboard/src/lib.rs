@@ -7,6 +7,8 @@
 #![forbid(unsafe_code)]
 
 pub mod agent;
+#[cfg(feature = "std")]
+pub mod autopilot;
 pub mod baseline;
 #[cfg(feature = "std")]
 pub mod boat_config;
@@ -14,6 +16,8 @@ pub mod capacity;
 pub mod fleet;
 #[cfg(feature = "std")]
 pub mod golden;
+#[cfg(feature = "std")]
+pub mod hw;
 #[cfg(feature = "std")]
 pub mod map_file;
 #[cfg(feature = "std")]

@@ -1,14 +1,16 @@
-//! `onboard run --config boat.toml`: the agent on its links. Today the one
-//! link is the simulator's hub over loopback UDP (`sim-hub`); MAVLink and
-//! the radios arrive with issue 7.
+//! `onboard run --config boat.toml`: the agent on its links. The radio and
+//! clock are the simulator's hub (`sim-hub`, lock-step over loopback UDP)
+//! or a real link on the system clock (`udp`, `uart-modem`, `sx126x`); the
+//! position, battery and helm are the hub's or the autopilot's (MAVLink).
 
 use std::collections::VecDeque;
 use std::net::UdpSocket;
 use std::path::Path;
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use onboard::agent::{Agent, AgentConfig, Charge, Radio, Vessel};
+use onboard::autopilot::{AutopilotState, MavlinkVessel};
 use onboard::boat_config::{self, BoatConfig, LinkToml};
 use onboard::map_file;
 use onboard::model::Expectations;
@@ -85,7 +87,21 @@ pub fn run(config: &Path) -> Result<(), String> {
     let cfg = boat_config::load(config)?;
     let id = cfg.raw.boat_id;
     let file = map_file::load(&map_file::resolve(&cfg.raw.map)).map_err(|e| e.to_string())?;
+    let geo = boat_config::geo_frame(&cfg, file.geo, f64::from(file.map.cell_size_m()))?;
     let map: Arc<Map> = Arc::from(file.map);
+    // The autopilot first: a wrong endpoint or a map not on Earth is a
+    // configuration error, before the model is even loaded.
+    let autopilot = match cfg.autopilot {
+        None => None,
+        Some(settings) => {
+            let frame = geo.ok_or(
+                "geo: the autopilot speaks latitude/longitude; put the map on Earth with [geo] origin = [lat, lon] in boat.toml or map.toml",
+            )?;
+            let endpoint = &cfg.raw.autopilot.as_ref().map(|a| a.endpoint.clone()).unwrap_or_default();
+            let state = AutopilotState::new(settings, frame, map.rows(), map.cols());
+            Some(MavlinkVessel::connect(endpoint, state)?)
+        }
+    };
     let agents = usize::from(cfg.raw.fleet_size);
     let (pilot, fingerprint) = match &cfg.raw.model {
         Some(path) => {
@@ -133,8 +149,103 @@ pub fn run(config: &Path) -> Result<(), String> {
         cfg.raw.mission_steps,
     )
     .map_err(|e| format!("boat {id}: {e}"))?;
-    match &cfg.raw.link {
-        LinkToml::SimHub { hub } => run_sim_hub(agent, hub, &cfg, epoch),
+    let radio_settings = cfg.radio;
+    match (&cfg.raw.link, autopilot) {
+        (LinkToml::SimHub { hub }, autopilot) => run_sim_hub(agent, hub, &cfg, epoch, autopilot),
+        (_, None) => Err("autopilot: a real link needs an [autopilot]".into()),
+        (LinkToml::Udp { bind, peers }, Some(vessel)) => {
+            let radio = onboard::hw::UdpRadio::open(bind, peers)?;
+            run_realtime(agent, radio, vessel, &cfg)
+        }
+        (LinkToml::UartModem { device, baud }, Some(vessel)) => {
+            let settings = radio_settings.ok_or("radio: missing")?;
+            let radio = onboard::hw::open_uart_modem(device, *baud, &settings)?;
+            run_realtime(agent, radio, vessel, &cfg)
+        }
+        (
+            LinkToml::Sx126x {
+                spi,
+                gpio_chip,
+                busy_line,
+                dio1_line,
+                reset_line,
+            },
+            Some(vessel),
+        ) => {
+            let settings = radio_settings.ok_or("radio: missing")?;
+            let radio = onboard::hw::open_sx126x(
+                spi,
+                gpio_chip,
+                [*busy_line, *dio1_line, *reset_line],
+                settings,
+            )?;
+            run_realtime(agent, radio, vessel, &cfg)
+        }
+    }
+}
+
+/// The system clock, ms since the Unix epoch (the boats' shared clock:
+/// GNSS-disciplined on a deployed boat).
+fn wall_ms() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as u64)
+}
+
+/// How often the real-time loop looks at the radio and the autopilot.
+const TICK: Duration = Duration::from_millis(20);
+
+fn log_events<P, S, M>(id: u8, agent: &mut Agent<P, S, M>, vessel: &mut MavlinkVessel) -> Vec<String>
+where
+    P: onboard::policy::Policy,
+    S: AsMut<[f32]>,
+    M: core::ops::Deref<Target = Map>,
+{
+    let mut out = Vec::new();
+    while let Some(e) = vessel.pop_event() {
+        eprintln!("onboard: boat {id}: {e}");
+        out.push(e.to_string());
+    }
+    while let Some(e) = agent.pop_event() {
+        eprintln!("onboard: boat {id}: {e:?}");
+        out.push(format!("{e:?}"));
+    }
+    out
+}
+
+/// The agent on a real radio and the autopilot, on the system clock,
+/// until the mission ends.
+fn run_realtime<P, S, M>(
+    mut agent: Agent<P, S, M>,
+    mut radio: impl Radio,
+    mut vessel: MavlinkVessel,
+    cfg: &BoatConfig,
+) -> Result<(), String>
+where
+    P: onboard::policy::Policy,
+    S: AsMut<[f32]>,
+    M: core::ops::Deref<Target = Map>,
+{
+    let id = cfg.raw.boat_id;
+    let t = cfg.timing;
+    let now = wall_ms();
+    if cfg.raw.join || now > t.t0_ms + t.step_ms {
+        eprintln!("onboard: boat {id}: joining the mission under way at {now} ms");
+        agent.join_at(now);
+    }
+    loop {
+        let now = wall_ms();
+        vessel.service(now);
+        let next = agent.poll(now, &mut radio, &mut vessel);
+        log_events(id, &mut agent, &mut vessel);
+        if next.is_none() {
+            eprintln!(
+                "onboard: boat {id}: mission over; the autopilot keeps the last waypoint ({:?})",
+                vessel.state.waypoint()
+            );
+            return Ok(());
+        }
+        std::thread::sleep(TICK);
     }
 }
 
@@ -143,6 +254,7 @@ fn run_sim_hub<P, S, M>(
     hub: &str,
     cfg: &BoatConfig,
     epoch: u16,
+    mut autopilot: Option<MavlinkVessel>,
 ) -> Result<(), String>
 where
     P: onboard::policy::Policy,
@@ -165,6 +277,11 @@ where
             .map(|_| ())
             .map_err(|e| format!("link: send to hub: {e}"))
     };
+    // Our first HEARTBEAT goes out before Ready, so that an autopilot
+    // listening (`udpin`) knows where we are when the mission starts.
+    if let Some(v) = autopilot.as_mut() {
+        v.service(0);
+    }
     send(&BoatMessage::Ready { boat_id: id, epoch })?;
     let mut buf = vec![0u8; 65_536];
     let mut joined = !cfg.raw.join;
@@ -195,25 +312,40 @@ where
                 .collect(),
             sent: Vec::new(),
         };
-        let mut vessel = HubVessel {
-            cell: poll.cell.map(|[r, c]| Cell::new(r, c)),
-            charge: poll.charge.map(|(percent, steps_left)| Charge {
-                percent,
-                steps_left,
-            }),
-            command: None,
+        let (next_ms, command, events) = match autopilot.as_mut() {
+            // The position, battery and helm are the autopilot's: what it
+            // sent before this poll (loopback delivers in order).
+            Some(v) => {
+                v.service(poll.now_ms);
+                let before = v.state.stats.commands_sent;
+                let next_ms = agent.poll(poll.now_ms, &mut radio, v);
+                let sent = v.state.stats.commands_sent > before;
+                let events = log_events(id, &mut agent, v);
+                (next_ms, v.state.waypoint().filter(|_| sent), events)
+            }
+            None => {
+                let mut vessel = HubVessel {
+                    cell: poll.cell.map(|[r, c]| Cell::new(r, c)),
+                    charge: poll.charge.map(|(percent, steps_left)| Charge {
+                        percent,
+                        steps_left,
+                    }),
+                    command: None,
+                };
+                let next_ms = agent.poll(poll.now_ms, &mut radio, &mut vessel);
+                let mut events = Vec::new();
+                while let Some(e) = agent.pop_event() {
+                    eprintln!("onboard: boat {id}: {e:?}");
+                    events.push(format!("{e:?}"));
+                }
+                (next_ms, vessel.command, events)
+            }
         };
-        let next_ms = agent.poll(poll.now_ms, &mut radio, &mut vessel);
-        let mut events = Vec::new();
-        while let Some(e) = agent.pop_event() {
-            eprintln!("onboard: boat {id}: {e:?}");
-            events.push(format!("{e:?}"));
-        }
         let (plan, marks) = agent.last_decision();
         let reply = BoatReply {
             next_ms,
             transmitted: radio.sent,
-            command: vessel.command.map(|c| [c.row, c.col]),
+            command: command.map(|c| [c.row, c.col]),
             plan: plan.iter().map(|m| m.code()).collect(),
             marks: marks
                 .iter()
