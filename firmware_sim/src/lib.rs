@@ -3,6 +3,7 @@
 //! baselines ([`policy`]), evaluation in the paper's Table-3 form
 //! ([`eval`]), pictures ([`plot`]) and the throughput benchmark ([`bench`]).
 
+pub mod autopilot_sim;
 pub mod batch;
 pub mod bench;
 pub mod channel;

@@ -1,7 +1,10 @@
 //! Loopback missions: one real `onboard run` process per boat, each with a
 //! UDP link on 127.0.0.1 to this simulator, which is their radio hub (the
 //! channel model), their clock and their position and battery source
-//! (`onboard::sim_link`, lock-step, so the run is deterministic).
+//! (`onboard::sim_link`, lock-step, so the run is deterministic). With
+//! [`Loopback::mavlink`], each boat's position, battery and helm go over
+//! MAVLink 2 instead, to a stand-in autopilot per boat
+//! ([`crate::autopilot_sim`]): the real MAVLink path, end to end.
 
 use std::net::{SocketAddr, UdpSocket};
 use std::path::{Path, PathBuf};
@@ -10,11 +13,12 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use onboard::agent::Stats;
-use onboard::boat_config::{BoatToml, LinkToml};
+use onboard::boat_config::{AutopilotToml, BoatToml, GeoToml, LinkToml};
 use onboard::protocol::{Cell, Move};
 use onboard::sim_link::{BoatMessage, HubMessage, HubPoll};
 use onboard::world::{BoatMark, Map};
 
+use crate::autopilot_sim::{SIM_ORIGIN, SimAutopilot};
 use crate::channel::Channel;
 use crate::mission::{
     Fleet, MissionReport, MissionSpec, PolicySpec, SimVessel, drive, mission_env,
@@ -35,6 +39,11 @@ pub struct Loopback {
     /// Kill boat `.0`'s process at the start of step `.1` and start a new
     /// one (a reboot: next epoch, joining the mission under way).
     pub restart: Option<(usize, u32)>,
+    /// The boats talk MAVLink to a simulated autopilot each.
+    pub mavlink: bool,
+    /// With `mavlink`: boat `.0`'s autopilot says nothing from step `.1`
+    /// until step `.2` (lost; the boat must hold, then resume).
+    pub autopilot_outage: Option<(usize, u32, u32)>,
 }
 
 /// The `onboard` next to this executable (`target/<profile>/onboard`), or
@@ -62,6 +71,7 @@ struct Processes {
     last: Vec<(Vec<Move>, Vec<BoatMark>)>,
     stats: Vec<Stats>,
     timing: onboard::agent::Timing,
+    autopilots: Vec<SimAutopilot>,
 }
 
 fn io(what: &str) -> impl Fn(std::io::Error) -> String + '_ {
@@ -210,10 +220,26 @@ impl Fleet for Processes {
         while let Some(f) = channel.receive(i, now_ms) {
             frames.push(hex::encode(f));
         }
+        let t = self.timing;
+        let step = (now_ms.saturating_sub(t.t0_ms) / t.step_ms) as u32;
+        let mavlink = !self.autopilots.is_empty();
+        if let Some(ap) = self.autopilots.get_mut(i) {
+            // The boat's HEARTBEATs (and its address after a restart).
+            ap.drain();
+            let silent = self
+                .loopback
+                .autopilot_outage
+                .is_some_and(|(b, from, to)| b == i && (from..to).contains(&step));
+            ap.report(vessel.cell, vessel.charge, t.step_ms, silent)?;
+        }
+        // Over MAVLink the hub is only the clock and the radio.
         let poll = HubPoll {
             now_ms,
-            cell: Some([vessel.cell.row, vessel.cell.col]),
-            charge: vessel.charge.map(|c| (c.percent, c.steps_left)),
+            cell: (!mavlink).then_some([vessel.cell.row, vessel.cell.col]),
+            charge: vessel
+                .charge
+                .filter(|_| !mavlink)
+                .map(|c| (c.percent, c.steps_left)),
             frames,
         };
         self.send(i, &HubMessage::Poll(poll))?;
@@ -236,8 +262,27 @@ impl Fleet for Processes {
             let bytes = hex::decode(hex_frame).map_err(|e| format!("boat {i}: frame {e}"))?;
             channel.transmit(i, now_ms, &bytes);
         }
-        if let Some([row, col]) = reply.command {
-            vessel.commanded = Some(Cell::new(row, col));
+        let reported = reply.command.map(|[row, col]| Cell::new(row, col));
+        if let Some(ap) = self.autopilots.get_mut(i) {
+            // What the autopilot received is what the boat does.
+            let heard = ap.drain();
+            if heard.rejected > 0 {
+                return Err(format!(
+                    "boat {i}: {} MAVLink position targets the autopilot would refuse",
+                    heard.rejected
+                ));
+            }
+            if heard.waypoint != reported {
+                return Err(format!(
+                    "boat {i} at {now_ms} ms: commanded {reported:?}, the autopilot heard {:?}",
+                    heard.waypoint
+                ));
+            }
+            if heard.waypoint.is_some() {
+                vessel.commanded = heard.waypoint;
+            }
+        } else if reported.is_some() {
+            vessel.commanded = reported;
         }
         for e in &reply.events {
             log.push(format!("boat {i} at {now_ms} ms: {e}"));
@@ -299,6 +344,19 @@ pub fn run_processes(
         .map(|b| [b.cell.row, b.cell.col])
         .collect();
     let t = spec.timing;
+    let mut autopilots = Vec::new();
+    if loopback.mavlink {
+        let frame = onboard::world::geo::GeoFrame::new(
+            SIM_ORIGIN[0],
+            SIM_ORIGIN[1],
+            0.0,
+            f64::from(map.cell_size_m()),
+        )
+        .ok_or("the simulator's geo origin is invalid")?;
+        for _ in 0..n {
+            autopilots.push(SimAutopilot::bind(frame)?);
+        }
+    }
     let tomls: Vec<BoatToml> = (0..n)
         .map(|i| BoatToml {
             boat_id: i as u8,
@@ -315,6 +373,20 @@ pub fn run_processes(
             join: false,
             timing: t,
             link: LinkToml::SimHub { hub: hub.clone() },
+            autopilot: autopilots.get(i).map(|a| AutopilotToml {
+                endpoint: a.endpoint(),
+                system_id: None,
+                target_system: Some(1),
+                guided_mode: None,
+                lost_after_ms: None,
+                border_band_m: None,
+                full_battery_steps: None,
+            }),
+            geo: loopback.mavlink.then_some(GeoToml {
+                origin: SIM_ORIGIN,
+                rotation_deg: 0.0,
+            }),
+            radio: None,
         })
         .collect();
     let mut fleet = Processes {
@@ -327,6 +399,7 @@ pub fn run_processes(
         last: vec![(Vec::new(), Vec::new()); n],
         stats: vec![Stats::default(); n],
         timing: t,
+        autopilots,
     };
     for i in 0..n {
         fleet.spawn(i)?;

@@ -95,6 +95,15 @@ struct MissionArgs {
     /// S and start it again (a reboot), as B:S.
     #[arg(long)]
     restart: Option<String>,
+    /// With --runner processes: where each boat's position, battery and
+    /// helm come from: `hub` (the simulator's hub datagrams) or `mavlink`
+    /// (MAVLink 2 over loopback UDP to a simulated autopilot per boat).
+    #[arg(long, default_value = "hub")]
+    autopilot: String,
+    /// With --autopilot mavlink: boat B's autopilot falls silent from step
+    /// FROM until step TO, as B:FROM-TO (the boat holds, then resumes).
+    #[arg(long)]
+    autopilot_outage: Option<String>,
 }
 
 #[derive(Args)]
@@ -411,10 +420,14 @@ fn run_any(
     spec: &MissionSpec,
     workdir: Option<&std::path::Path>,
     restart: Option<(usize, u32)>,
+    autopilot: &AutopilotArgs,
 ) -> Result<MissionReport, String> {
     if fleet.runner == "inprocess" {
         if restart.is_some() {
             return Err("--restart needs --runner processes".into());
+        }
+        if autopilot.mavlink {
+            return Err("--autopilot mavlink needs --runner processes".into());
         }
         return mission::run_inprocess(map, spec);
     }
@@ -426,8 +439,41 @@ fn run_any(
         map_dir: map_file::resolve(&fleet.map),
         workdir,
         restart,
+        mavlink: autopilot.mavlink,
+        autopilot_outage: autopilot.outage,
     };
     run_processes(map, spec, &loopback)
+}
+
+/// `--autopilot` and `--autopilot-outage`, parsed.
+#[derive(Default)]
+struct AutopilotArgs {
+    mavlink: bool,
+    outage: Option<(usize, u32, u32)>,
+}
+
+fn parse_autopilot(kind: &str, outage: Option<&str>) -> Result<AutopilotArgs, String> {
+    let mavlink = match kind {
+        "hub" => false,
+        "mavlink" => true,
+        other => return Err(format!("--autopilot {other:?}: expected hub or mavlink")),
+    };
+    let outage = match outage {
+        None => None,
+        Some(_) if !mavlink => return Err("--autopilot-outage needs --autopilot mavlink".into()),
+        Some(text) => Some(
+            text.split_once(':')
+                .and_then(|(b, r)| {
+                    let (from, to) = r.split_once('-')?;
+                    Some((b.parse().ok()?, from.parse().ok()?, to.parse().ok()?))
+                })
+                .filter(|&(_, from, to)| from < to)
+                .ok_or_else(|| {
+                    format!("--autopilot-outage {text:?}: expected BOAT:FROM-TO, e.g. 1:10-14")
+                })?,
+        ),
+    };
+    Ok(AutopilotArgs { mavlink, outage })
 }
 
 fn parse_restart(text: &str) -> Result<(usize, u32), String> {
@@ -441,12 +487,14 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
     let map = fleet_map(&args.fleet)?;
     spec.progress = !args.json;
     let restart = args.restart.as_deref().map(parse_restart).transpose()?;
+    let autopilot = parse_autopilot(&args.autopilot, args.autopilot_outage.as_deref())?;
     let report = run_any(
         &args.fleet,
         map.clone(),
         &spec,
         args.out.as_deref(),
         restart,
+        &autopilot,
     )?;
     if args.json {
         println!(
@@ -495,7 +543,14 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
     let mut perfect = Vec::new();
     for seed in 0..args.seeds {
         let spec = mission_spec(&args.fleet, "perfect", seed)?;
-        perfect.push(run_any(&args.fleet, map.clone(), &spec, None, None)?);
+        perfect.push(run_any(
+            &args.fleet,
+            map.clone(),
+            &spec,
+            None,
+            None,
+            &AutopilotArgs::default(),
+        )?);
     }
     let perfect_mean: f64 =
         perfect.iter().map(|r| f64::from(r.reward)).sum::<f64>() / perfect.len().max(1) as f64;
@@ -520,7 +575,14 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
                     perfect[seed as usize].clone()
                 } else {
                     let spec = mission_spec(&args.fleet, &channel, seed)?;
-                    run_any(&args.fleet, map.clone(), &spec, None, None)?
+                    run_any(
+                        &args.fleet,
+                        map.clone(),
+                        &spec,
+                        None,
+                        None,
+                        &AutopilotArgs::default(),
+                    )?
                 };
                 sum += f64::from(r.reward);
                 collisions += r.collisions;

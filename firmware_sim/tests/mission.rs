@@ -235,6 +235,8 @@ mod loopback {
             workdir: std::env::temp_dir()
                 .join(format!("lakepatrol-loopback-{}-{name}", std::process::id())),
             restart,
+            mavlink: false,
+            autopilot_outage: None,
         }
     }
 
@@ -296,5 +298,79 @@ mod loopback {
         // Replays of old-epoch frames are refused as stale by the others.
         assert!(r.boats[0].rejected_stale + r.boats[2].rejected_stale > 0);
         assert_eq!(r.collisions_stale_view, 0);
+    }
+
+    #[test]
+    fn over_mavlink_the_boats_fly_the_same_mission() {
+        // Position, battery and helm over MAVLink 2 to a simulated
+        // autopilot per boat: the same trajectory as the in-process run,
+        // batteries and a lossy channel included.
+        let map = map14();
+        let mut spec = MissionSpec::new(3, model("ddql_n3"), 4);
+        spec.batteries = true;
+        spec.channel = ChannelSpec::parse("loss:0.2+dup:0.05", 4).unwrap();
+        let mut lb = loopback("mavlink", None);
+        lb.mavlink = true;
+        let over_mavlink = run_processes(map.clone(), &spec, &lb).unwrap();
+        let inprocess = run_inprocess(map.clone(), &spec).unwrap();
+        assert_eq!(over_mavlink.trajectories, inprocess.trajectories);
+        assert_eq!(over_mavlink.reward, inprocess.reward);
+        assert_eq!(
+            over_mavlink
+                .boats
+                .iter()
+                .map(|b| b.died_at)
+                .collect::<Vec<_>>(),
+            inprocess
+                .boats
+                .iter()
+                .map(|b| b.died_at)
+                .collect::<Vec<_>>()
+        );
+        assert!(inprocess.boats.iter().any(|b| b.died_at.is_some()));
+        for i in 0..3 {
+            let found = format!("boat {i} at 0 ms: autopilot found: system 1, component 1");
+            assert!(over_mavlink.log.contains(&found), "{:?}", over_mavlink.log);
+        }
+    }
+
+    #[test]
+    fn a_silent_autopilot_makes_the_boat_hold_and_it_resumes() {
+        let map = map14();
+        let mut spec = MissionSpec::new(3, model("ddql_n3"), 0);
+        // No movement failures: a boat that is not commanded stays put.
+        spec.failure_probability = 0.0;
+        let mut lb = loopback("outage", None);
+        lb.mavlink = true;
+        lb.autopilot_outage = Some((1, 10, 14));
+        let r = run_processes(map.clone(), &spec, &lb).unwrap();
+        let boat1: Vec<&String> = r.log.iter().filter(|l| l.starts_with("boat 1 ")).collect();
+        let at = |needle: &str| {
+            boat1
+                .iter()
+                .position(|l| l.contains(needle))
+                .unwrap_or_else(|| panic!("no {needle:?} in {boat1:?}"))
+        };
+        let lost = at("AUTOPILOT LOST");
+        let back = at("AUTOPILOT BACK IN GUIDED");
+        assert!(lost < back);
+        // No fix for exactly the four silent steps.
+        let no_fix: Vec<&&String> = boat1.iter().filter(|l| l.contains("NoFix")).collect();
+        assert_eq!(no_fix.len(), 4, "{no_fix:?}");
+        for step in 10..14 {
+            assert!(no_fix.iter().any(|l| l.contains(&format!("step: {step} "))));
+        }
+        // It held: no command reached the autopilot in steps 10..14, so it
+        // stayed in its cell; before and after, it moved.
+        let t = &r.trajectories[1];
+        assert!(t[10..=14].iter().all(|&c| c == t[10]), "{:?}", &t[8..17]);
+        assert_ne!(t[14], t[16], "it resumed");
+        assert_eq!(r.boats[1].decisions, 30);
+        // The others never lost theirs.
+        assert!(
+            !r.log
+                .iter()
+                .any(|l| l.starts_with("boat 0 ") && l.contains("LOST"))
+        );
     }
 }

@@ -114,7 +114,13 @@ impl fmt::Display for AutopilotEvent {
                 write!(f, "autopilot found: system {system}, component {component}")
             }
             AutopilotEvent::Helm { from, to } => match to {
-                Helm::Guided => write!(f, "AUTOPILOT IN GUIDED: commanding again (was {from:?})"),
+                Helm::Guided if *from == Helm::NotHeard => {
+                    write!(f, "autopilot in GUIDED: commanding")
+                }
+                Helm::Guided => write!(
+                    f,
+                    "AUTOPILOT BACK IN GUIDED: commanding again (was {from:?})"
+                ),
                 Helm::Lost => write!(f, "AUTOPILOT LOST (no HEARTBEAT): holding, not commanding"),
                 Helm::NotGuided { mode } => write!(
                     f,
@@ -369,7 +375,8 @@ impl AutopilotState {
     /// What to send at `now_ms`: our HEARTBEAT when due, and the waypoint
     /// when due and the autopilot is in GUIDED.
     pub fn outgoing(&mut self, now_ms: u64, out: &mut Vec<MavMessage>) {
-        let due = |at: Option<u64>, every: u64| at.is_none_or(|t| now_ms.saturating_sub(t) >= every);
+        let due =
+            |at: Option<u64>, every: u64| at.is_none_or(|t| now_ms.saturating_sub(t) >= every);
         if due(self.heartbeat_sent_at, self.settings.heartbeat_every_ms) {
             self.heartbeat_sent_at = Some(now_ms);
             out.push(MavMessage::HEARTBEAT(HEARTBEAT_DATA {

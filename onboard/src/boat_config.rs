@@ -8,10 +8,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::agent::Timing;
 use crate::autopilot::AutopilotSettings;
-use crate::radio::RadioSettings;
-use crate::world::geo::GeoFrame;
 use crate::fleet::ViewConfig;
 use crate::pilot::FallbackKind;
+use crate::radio::RadioSettings;
+use crate::world::geo::GeoFrame;
 
 /// The file as written.
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -259,7 +259,10 @@ pub fn parse(text: &str) -> Result<BoatConfig, String> {
             return Err("autopilot.full_battery_steps: must be at least 1".into());
         }
     }
-    let real_radio = matches!(raw.link, LinkToml::UartModem { .. } | LinkToml::Sx126x { .. });
+    let real_radio = matches!(
+        raw.link,
+        LinkToml::UartModem { .. } | LinkToml::Sx126x { .. }
+    );
     let radio = match (&raw.radio, real_radio) {
         (Some(r), _) => Some(radio_settings(r)?),
         (None, true) => {
@@ -296,7 +299,11 @@ pub fn parse(text: &str) -> Result<BoatConfig, String> {
 
 /// The map's place on Earth: `boat.toml`'s `[geo]` or `map.toml`'s; both
 /// present must agree.
-pub fn geo_frame(cfg: &BoatConfig, map_geo: Option<GeoFrame>, cell_size_m: f64) -> Result<Option<GeoFrame>, String> {
+pub fn geo_frame(
+    cfg: &BoatConfig,
+    map_geo: Option<GeoFrame>,
+    cell_size_m: f64,
+) -> Result<Option<GeoFrame>, String> {
     let ours = match &cfg.raw.geo {
         None => None,
         Some(g) => Some(
@@ -332,6 +339,12 @@ fn radio_settings(r: &RadioToml) -> Result<RadioSettings, String> {
             r.duty_cycle_percent
         ));
     }
-    RadioSettings::new(r.frequency_hz, lora, r.power_dbm, r.tcxo_mv, r.duty_cycle_percent)
-        .map_err(|e| format!("radio.{e}"))
+    RadioSettings::new(
+        r.frequency_hz,
+        lora,
+        r.power_dbm,
+        r.tcxo_mv,
+        r.duty_cycle_percent,
+    )
+    .map_err(|e| format!("radio.{e}"))
 }

@@ -131,7 +131,8 @@ pub fn open_sx126x(
     lines: [u32; 3],
     settings: RadioSettings,
 ) -> Result<LinuxSx126x, String> {
-    let mut dev = SpidevDevice::open(spi).map_err(|e| format!("link.spi {}: {e}", spi.display()))?;
+    let mut dev =
+        SpidevDevice::open(spi).map_err(|e| format!("link.spi {}: {e}", spi.display()))?;
     let options = SpidevOptions::new()
         .bits_per_word(8)
         .max_speed_hz(8_000_000)

@@ -97,7 +97,12 @@ pub fn run(config: &Path) -> Result<(), String> {
             let frame = geo.ok_or(
                 "geo: the autopilot speaks latitude/longitude; put the map on Earth with [geo] origin = [lat, lon] in boat.toml or map.toml",
             )?;
-            let endpoint = &cfg.raw.autopilot.as_ref().map(|a| a.endpoint.clone()).unwrap_or_default();
+            let endpoint = &cfg
+                .raw
+                .autopilot
+                .as_ref()
+                .map(|a| a.endpoint.clone())
+                .unwrap_or_default();
             let state = AutopilotState::new(settings, frame, map.rows(), map.cols());
             Some(MavlinkVessel::connect(endpoint, state)?)
         }
@@ -195,7 +200,11 @@ fn wall_ms() -> u64 {
 /// How often the real-time loop looks at the radio and the autopilot.
 const TICK: Duration = Duration::from_millis(20);
 
-fn log_events<P, S, M>(id: u8, agent: &mut Agent<P, S, M>, vessel: &mut MavlinkVessel) -> Vec<String>
+fn log_events<P, S, M>(
+    id: u8,
+    agent: &mut Agent<P, S, M>,
+    vessel: &mut MavlinkVessel,
+) -> Vec<String>
 where
     P: onboard::policy::Policy,
     S: AsMut<[f32]>,
@@ -316,8 +325,8 @@ where
             // The position, battery and helm are the autopilot's: what it
             // sent before this poll (loopback delivers in order).
             Some(v) => {
-                v.service(poll.now_ms);
                 let before = v.state.stats.commands_sent;
+                v.service(poll.now_ms);
                 let next_ms = agent.poll(poll.now_ms, &mut radio, v);
                 let sent = v.state.stats.commands_sent > before;
                 let events = log_events(id, &mut agent, v);

@@ -113,7 +113,9 @@ enum Mode {
     Down,
     Rx,
     /// On air since `since_ms`; given up at `until_ms`.
-    Tx { until_ms: u64 },
+    Tx {
+        until_ms: u64,
+    },
 }
 
 /// The radio.
@@ -253,7 +255,15 @@ where
         let p = self.settings.lora.preamble_symbols.to_be_bytes();
         let header = u8::from(!self.settings.lora.explicit_header);
         let crc = u8::from(self.settings.lora.crc);
-        self.command(&[op::SET_PACKET_PARAMS, p[0], p[1], header, payload_len, crc, 0x00])
+        self.command(&[
+            op::SET_PACKET_PARAMS,
+            p[0],
+            p[1],
+            header,
+            payload_len,
+            crc,
+            0x00,
+        ])
     }
 
     /// Continuous receive.
