@@ -333,12 +333,6 @@ fn radio_settings(r: &RadioToml) -> Result<RadioSettings, String> {
         explicit_header: true,
         crc: true,
     };
-    if !(r.duty_cycle_percent > 0.0 && r.duty_cycle_percent <= 100.0) {
-        return Err(format!(
-            "radio.duty_cycle_percent: {} is not in (0, 100]",
-            r.duty_cycle_percent
-        ));
-    }
     RadioSettings::new(
         r.frequency_hz,
         lora,

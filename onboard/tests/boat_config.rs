@@ -97,3 +97,142 @@ fn onboard_run_refuses_a_broken_config_with_one_sentence() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("fleet_size"), "{err}");
 }
+
+/// A boat on a real SX1262 with its autopilot on MAVLink.
+const REAL: &str = r#"
+boat_id = 0
+fleet_size = 3
+fleet_id = 42
+fleet_key = "000102030405060708090a0b0c0d0e0f"
+map = "ypacarai_14x10"
+mission_steps = 30
+
+[timing]
+t0_ms = 1796000000000
+step_ms = 900000
+slot_ms = 3000
+repeats = 3
+deadline_ms = 90000
+
+[link]
+kind = "sx126x"
+spi = "/dev/spidev0.0"
+gpio_chip = "/dev/gpiochip0"
+busy_line = 20
+dio1_line = 16
+reset_line = 18
+
+[radio]
+frequency_hz = 868100000
+spreading_factor = 9
+power_dbm = 14
+
+[autopilot]
+endpoint = "udpin:127.0.0.1:0"
+
+[geo]
+origin = [-25.25, -57.39]
+"#;
+
+#[test]
+fn a_real_boat_config_loads_with_its_radio_and_autopilot() {
+    let c = parse(REAL).unwrap();
+    let radio = c.radio.unwrap();
+    assert_eq!(radio.frequency_hz, 868_100_000);
+    assert_eq!(radio.lora.spreading_factor, 9);
+    assert_eq!(radio.lora.bandwidth_hz, 125_000);
+    // 1 % of an hour.
+    assert_eq!(radio.duty_budget_us_per_hour, 36_000_000);
+    let ap = c.autopilot.unwrap();
+    assert_eq!(ap.guided_mode, onboard::autopilot::ROVER_GUIDED);
+    assert_eq!(ap.step_ms, 900_000);
+}
+
+#[test]
+fn broken_radio_autopilot_and_geo_keys_are_named() {
+    let cases = [
+        (
+            "spreading_factor = 9",
+            "spreading_factor = 14",
+            "radio.spreading_factor",
+        ),
+        (
+            "frequency_hz = 868100000",
+            "frequency_hz = 2400000000",
+            "radio.frequency_hz",
+        ),
+        ("power_dbm = 14", "power_dbm = 40", "radio.power_dbm"),
+        (
+            "power_dbm = 14",
+            "power_dbm = 14\nduty_cycle_percent = 0",
+            "radio.duty_cycle_percent",
+        ),
+        (
+            "endpoint = \"udpin:127.0.0.1:0\"",
+            "endpoint = \"udpin:127.0.0.1:0\"\nlost_after_ms = 0",
+            "autopilot.lost_after_ms",
+        ),
+        (
+            "origin = [-25.25, -57.39]",
+            "origin = [-95.0, -57.39]",
+            "geo",
+        ),
+        ("busy_line = 20", "busy_lines = 20", "busy_lines"),
+    ];
+    for (from, to, key) in cases {
+        let text = REAL.replacen(from, to, 1);
+        assert_ne!(text, REAL);
+        let e = parse(&text).unwrap_err();
+        assert!(e.contains(key), "{to:?}: {e}");
+    }
+    // A real radio without [radio], a real link without an autopilot.
+    let no_radio = REAL.replacen(
+        "[radio]\nfrequency_hz = 868100000\nspreading_factor = 9\npower_dbm = 14\n",
+        "",
+        1,
+    );
+    assert!(parse(&no_radio).unwrap_err().starts_with("radio:"));
+    let no_autopilot = REAL.replacen("[autopilot]\nendpoint = \"udpin:127.0.0.1:0\"\n", "", 1);
+    assert!(parse(&no_autopilot).unwrap_err().starts_with("autopilot:"));
+}
+
+#[test]
+fn onboard_run_names_a_missing_radio_device() {
+    let dir = std::env::temp_dir().join(format!("lakepatrol-boatcfg-sx-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("boat.toml");
+    std::fs::write(
+        &path,
+        REAL.replacen("/dev/spidev0.0", "/nonexistent/spidev9.9", 1),
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_onboard"))
+        .args(["run", "--config", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("link.spi /nonexistent/spidev9.9"), "{err}");
+}
+
+#[test]
+fn an_autopilot_without_a_place_on_earth_is_refused() {
+    let dir = std::env::temp_dir().join(format!("lakepatrol-boatcfg-geo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("boat.toml");
+    std::fs::write(
+        &path,
+        REAL.replacen("[geo]\norigin = [-25.25, -57.39]\n", "", 1),
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_onboard"))
+        .args(["run", "--config", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("geo: the autopilot speaks latitude/longitude"),
+        "{err}"
+    );
+}

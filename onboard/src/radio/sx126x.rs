@@ -396,7 +396,11 @@ where
             }
             Mode::Rx => {}
         }
-        if frame.len() > MAX_FRAME_LEN || !self.governor.allow(now_ms, frame.len()) {
+        if frame.len() > MAX_FRAME_LEN {
+            self.stats.errors += 1;
+            return;
+        }
+        if !self.governor.allow(now_ms, frame.len()) {
             self.stats.refused_duty_cycle += 1;
             return;
         }
