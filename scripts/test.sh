@@ -80,6 +80,10 @@ step "no_std builds (thumbv7em-none-eabihf, no allocator)"
 cargo build --locked -p protocol --target thumbv7em-none-eabihf
 cargo build --locked -p onboard --no-default-features --target thumbv7em-none-eabihf
 
+step "interop: onboard run against pymavlink as ArduPilot"
+LAKEPATROL_ONBOARD="${CARGO_TARGET_DIR:-$PWD/target}/debug/onboard" \
+    "$venv/bin/python" -m pytest -q tests/interop
+
 step "trainer: binding, tests"
 (cd trainer_export && VIRTUAL_ENV="$venv" PATH="$venv/bin:$PATH" maturin develop --release --locked -q)
 LAKEPATROL_FIRMWARE_SIM="${CARGO_TARGET_DIR:-$PWD/target}/debug/firmware_sim" \
