@@ -540,17 +540,21 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
     );
     let mut series = Vec::new();
     let map = fleet_map(&args.fleet)?;
-    let mut perfect = Vec::new();
-    for seed in 0..args.seeds {
-        let spec = mission_spec(&args.fleet, "perfect", seed)?;
-        perfect.push(run_any(
+    // Sweeps run on the hub's positions (the MAVLink path does not change
+    // a mission: tests/mission.rs).
+    let run = |spec: &MissionSpec| {
+        run_any(
             &args.fleet,
             map.clone(),
-            &spec,
+            spec,
             None,
             None,
             &AutopilotArgs::default(),
-        )?);
+        )
+    };
+    let mut perfect = Vec::new();
+    for seed in 0..args.seeds {
+        perfect.push(run(&mission_spec(&args.fleet, "perfect", seed)?)?);
     }
     let perfect_mean: f64 =
         perfect.iter().map(|r| f64::from(r.reward)).sum::<f64>() / perfect.len().max(1) as f64;
@@ -574,15 +578,7 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
                 let r = if channel == "perfect" {
                     perfect[seed as usize].clone()
                 } else {
-                    let spec = mission_spec(&args.fleet, &channel, seed)?;
-                    run_any(
-                        &args.fleet,
-                        map.clone(),
-                        &spec,
-                        None,
-                        None,
-                        &AutopilotArgs::default(),
-                    )?
+                    run(&mission_spec(&args.fleet, &channel, seed)?)?
                 };
                 sum += f64::from(r.reward);
                 collisions += r.collisions;

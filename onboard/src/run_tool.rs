@@ -215,6 +215,18 @@ where
         eprintln!("onboard: boat {id}: {e}");
         out.push(e.to_string());
     }
+    out.extend(agent_events(id, agent));
+    out
+}
+
+/// The agent's events, logged and returned in their Debug form.
+fn agent_events<P, S, M>(id: u8, agent: &mut Agent<P, S, M>) -> Vec<String>
+where
+    P: onboard::policy::Policy,
+    S: AsMut<[f32]>,
+    M: core::ops::Deref<Target = Map>,
+{
+    let mut out = Vec::new();
     while let Some(e) = agent.pop_event() {
         eprintln!("onboard: boat {id}: {e:?}");
         out.push(format!("{e:?}"));
@@ -342,12 +354,7 @@ where
                     command: None,
                 };
                 let next_ms = agent.poll(poll.now_ms, &mut radio, &mut vessel);
-                let mut events = Vec::new();
-                while let Some(e) = agent.pop_event() {
-                    eprintln!("onboard: boat {id}: {e:?}");
-                    events.push(format!("{e:?}"));
-                }
-                (next_ms, vessel.command, events)
+                (next_ms, vessel.command, agent_events(id, &mut agent))
             }
         };
         let (plan, marks) = agent.last_decision();

@@ -82,18 +82,30 @@ fn each_broken_key_is_named() {
     assert!(e.contains("fallback"), "{e}");
 }
 
-#[test]
-fn onboard_run_refuses_a_broken_config_with_one_sentence() {
-    let dir = std::env::temp_dir().join(format!("lakepatrol-boatcfg-{}", std::process::id()));
+/// `onboard run` on `text`: its exit code and stderr.
+fn run_onboard(name: &str, text: &str) -> (Option<i32>, String) {
+    let dir =
+        std::env::temp_dir().join(format!("lakepatrol-boatcfg-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("boat.toml");
-    std::fs::write(&path, GOOD.replacen("fleet_size = 3", "fleet_size = 0", 1)).unwrap();
+    std::fs::write(&path, text).unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_onboard"))
         .args(["run", "--config", path.to_str().unwrap()])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn onboard_run_refuses_a_broken_config_with_one_sentence() {
+    let (code, err) = run_onboard(
+        "size",
+        &GOOD.replacen("fleet_size = 3", "fleet_size = 0", 1),
+    );
+    assert_eq!(code, Some(2));
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("fleet_size"), "{err}");
 }
@@ -198,39 +210,21 @@ fn broken_radio_autopilot_and_geo_keys_are_named() {
 
 #[test]
 fn onboard_run_names_a_missing_radio_device() {
-    let dir = std::env::temp_dir().join(format!("lakepatrol-boatcfg-sx-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("boat.toml");
-    std::fs::write(
-        &path,
-        REAL.replacen("/dev/spidev0.0", "/nonexistent/spidev9.9", 1),
-    )
-    .unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_onboard"))
-        .args(["run", "--config", path.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let (code, err) = run_onboard(
+        "spi",
+        &REAL.replacen("/dev/spidev0.0", "/nonexistent/spidev9.9", 1),
+    );
+    assert_eq!(code, Some(2));
     assert!(err.contains("link.spi /nonexistent/spidev9.9"), "{err}");
 }
 
 #[test]
 fn an_autopilot_without_a_place_on_earth_is_refused() {
-    let dir = std::env::temp_dir().join(format!("lakepatrol-boatcfg-geo-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("boat.toml");
-    std::fs::write(
-        &path,
-        REAL.replacen("[geo]\norigin = [-25.25, -57.39]\n", "", 1),
-    )
-    .unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_onboard"))
-        .args(["run", "--config", path.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let (code, err) = run_onboard(
+        "geo",
+        &REAL.replacen("[geo]\norigin = [-25.25, -57.39]\n", "", 1),
+    );
+    assert_eq!(code, Some(2));
     assert!(
         err.contains("geo: the autopilot speaks latitude/longitude"),
         "{err}"

@@ -97,6 +97,23 @@ impl Expect {
     }
 }
 
+impl Expect {
+    /// A frame put on air, then (DIO1 up, TxDone) back to receive.
+    fn transmit_and_txdone(&mut self, frame: &[u8]) {
+        let mut write = vec![0x0E, 0x00];
+        write.extend_from_slice(frame);
+        self.command(&[0x80, 0x00]);
+        self.command(&write);
+        self.command(&[0x8C, 0x00, 0x08, 0x00, frame.len() as u8, 0x01, 0x00]);
+        self.command(&[0x02, 0x03, 0xFF]);
+        self.command(&[0x83, 0x00, 0x00, 0x00]);
+        self.dio1.push(PinT::get(State::High));
+        self.read(&[0x12, 0, 0, 0], &[0, 0x22, 0x00, 0x01]);
+        self.command(&[0x02, 0x03, 0xFF]);
+        self.command(&[0x82, 0xFF, 0xFF, 0xFF]);
+    }
+}
+
 fn done(radio: Sx126x<Spi<u8>, Pin, Pin, Pin, NoopDelay>) {
     let (mut spi, mut busy, mut dio1, mut reset, _) = radio.release();
     spi.done();
@@ -124,16 +141,9 @@ fn init_sends_the_configuration_sequence() {
 fn a_frame_goes_out_and_txdone_returns_to_receive() {
     let mut e = Expect::new().init();
     let frame = [0xA1, 0xB2, 0xC3];
-    e.command(&[0x80, 0x00]);
-    e.command(&[0x0E, 0x00, 0xA1, 0xB2, 0xC3]);
-    e.command(&[0x8C, 0x00, 0x08, 0x00, 3, 0x01, 0x00]);
-    e.command(&[0x02, 0x03, 0xFF]);
-    e.command(&[0x83, 0x00, 0x00, 0x00]);
-    // Later: DIO1 is up, the IRQ says TxDone, back to continuous receive.
-    e.dio1.push(PinT::get(State::High));
-    e.read(&[0x12, 0, 0, 0], &[0, 0x22, 0x00, 0x01]);
-    e.command(&[0x02, 0x03, 0xFF]);
-    e.command(&[0x82, 0xFF, 0xFF, 0xFF]);
+    // Standby, the buffer, the packet length, SetTx; later DIO1 is up,
+    // the IRQ says TxDone, back to continuous receive.
+    e.transmit_and_txdone(&frame);
     let mut radio = e.radio();
     radio.init().unwrap();
     radio.transmit(1_000, &frame);
@@ -200,17 +210,7 @@ fn the_duty_cycle_governor_holds_frames_back() {
     let tight = RadioSettings::new(868_100_000, LoraParams::eu868(9), 14, None, 0.01).unwrap();
     let mut e = Expect::new().init();
     let frame = [0u8; MAX_FRAME_LEN];
-    let mut write = vec![0x0E, 0x00];
-    write.extend_from_slice(&frame);
-    e.command(&[0x80, 0x00]);
-    e.command(&write);
-    e.command(&[0x8C, 0x00, 0x08, 0x00, MAX_FRAME_LEN as u8, 0x01, 0x00]);
-    e.command(&[0x02, 0x03, 0xFF]);
-    e.command(&[0x83, 0x00, 0x00, 0x00]);
-    e.dio1.push(PinT::get(State::High));
-    e.read(&[0x12, 0, 0, 0], &[0, 0x22, 0x00, 0x01]);
-    e.command(&[0x02, 0x03, 0xFF]);
-    e.command(&[0x82, 0xFF, 0xFF, 0xFF]);
+    e.transmit_and_txdone(&frame);
     let mut radio = Sx126x::new(
         Spi::new(&e.spi),
         Pin::new(&e.busy),
