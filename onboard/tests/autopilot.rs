@@ -315,3 +315,36 @@ fn a_bad_endpoint_is_a_named_error() {
         "{e}"
     );
 }
+
+#[test]
+fn mavlink_vessel_talks_over_a_serial_line() {
+    use serialport::{SerialPort, TTYPort};
+    // A pseudo-terminal pair: the boat opens one end as a serial port, the
+    // other end is the autopilot's UART.
+    let (mut uart, line) = TTYPort::pair().unwrap();
+    uart.set_timeout(std::time::Duration::from_secs(2)).unwrap();
+    let name = line.name().unwrap();
+    let mut vessel = MavlinkVessel::connect(&format!("serial:{name}:57600"), state()).unwrap();
+    let (lat, lon) = frame().centre(Cell::new(9, 5));
+    for m in autopilot_report(ROVER_GUIDED, lat, lon, None, 900_000) {
+        mavlink::write_versioned_msg(&mut uart, mavlink::MavlinkVersion::V2, AP, &m).unwrap();
+    }
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    vessel.service(0);
+    assert_eq!(vessel.position(), Some(Cell::new(9, 5)));
+    vessel.command(Cell::new(8, 5));
+    let mut reader = mavlink::MavlinkReader::new(uart);
+    let target = loop {
+        let (_, m) = reader
+            .read_message::<MavMessage>(mavlink::MavlinkVersion::V2)
+            .unwrap();
+        if let MavMessage::SET_POSITION_TARGET_GLOBAL_INT(t) = m {
+            break t;
+        }
+    };
+    let (lat, lon) = frame().centre(Cell::new(8, 5));
+    assert_eq!(
+        (target.lat_int, target.lon_int),
+        (degrees_e7(lat), degrees_e7(lon))
+    );
+}
