@@ -348,3 +348,27 @@ fn mavlink_vessel_talks_over_a_serial_line() {
         (degrees_e7(lat), degrees_e7(lon))
     );
 }
+
+#[test]
+fn garbage_on_the_link_is_skipped_and_the_next_message_counts() {
+    let far = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let addr = far.local_addr().unwrap();
+    let mut vessel = MavlinkVessel::connect(&format!("udpout:{addr}"), state()).unwrap();
+    vessel.service(0);
+    let mut buf = [0u8; 512];
+    let (_, boat) = far.recv_from(&mut buf).unwrap();
+    // Noise, a MAVLink 2 start byte with a broken frame behind it, then a
+    // real report.
+    far.send_to(&[0x55; 40], boat).unwrap();
+    far.send_to(&[0xFD, 9, 0, 0, 7, 1, 1, 0, 0, 0, 1, 2, 3], boat).unwrap();
+    let (lat, lon) = frame().centre(Cell::new(4, 4));
+    for m in autopilot_report(ROVER_GUIDED, lat, lon, None, 900_000) {
+        let mut bytes = Vec::new();
+        mavlink::write_versioned_msg(&mut bytes, mavlink::MavlinkVersion::V2, AP, &m).unwrap();
+        far.send_to(&bytes, boat).unwrap();
+    }
+    std::thread::sleep(std::time::Duration::from_millis(50));
+    vessel.service(10);
+    assert_eq!(vessel.state.helm(), Helm::Guided);
+    assert_eq!(vessel.position(), Some(Cell::new(4, 4)));
+}
