@@ -360,7 +360,8 @@ fn garbage_on_the_link_is_skipped_and_the_next_message_counts() {
     // Noise, a MAVLink 2 start byte with a broken frame behind it, then a
     // real report.
     far.send_to(&[0x55; 40], boat).unwrap();
-    far.send_to(&[0xFD, 9, 0, 0, 7, 1, 1, 0, 0, 0, 1, 2, 3], boat).unwrap();
+    far.send_to(&[0xFD, 9, 0, 0, 7, 1, 1, 0, 0, 0, 1, 2, 3], boat)
+        .unwrap();
     let (lat, lon) = frame().centre(Cell::new(4, 4));
     for m in autopilot_report(ROVER_GUIDED, lat, lon, None, 900_000) {
         let mut bytes = Vec::new();

@@ -9,7 +9,9 @@ use onboard::agent::Radio;
 use onboard::protocol::MAX_FRAME_LEN;
 use onboard::protocol::lora::LoraParams;
 use onboard::radio::RadioSettings;
-use onboard::radio::sx126x::{BUSY_TIMEOUT_US, Sx126x, Sx126xError, frequency_register};
+use onboard::radio::sx126x::{
+    BUSY_TIMEOUT_US, REINIT_EVERY_MS, Sx126x, Sx126xError, frequency_register,
+};
 
 fn settings() -> RadioSettings {
     RadioSettings::new(868_100_000, LoraParams::eu868(9), 14, None, 1.0).unwrap()
@@ -242,4 +244,31 @@ fn settings_out_of_range_are_refused_by_name() {
     assert!(bad(868_100_000, wide, 14, None).starts_with("bandwidth_hz"));
     assert!(bad(868_100_000, lora, 30, None).starts_with("power_dbm"));
     assert!(bad(868_100_000, lora, 14, Some(2_000)).starts_with("tcxo_mv"));
+}
+
+#[test]
+fn a_radio_that_hangs_mid_mission_is_reinitialised() {
+    let stuck = (BUSY_TIMEOUT_US / 10 + 1) as usize;
+    let mut e = Expect::new().init();
+    // DIO1 rises, but BUSY never falls again: reading the IRQ fails, and so
+    // does re-arming receive.
+    e.dio1.push(PinT::get(State::High));
+    e.busy.extend(vec![PinT::get(State::High); 2 * stuck]);
+    // Five seconds later: the whole configuration again, then listening.
+    e.reset
+        .extend([PinT::set(State::Low), PinT::set(State::High)]);
+    for c in init_commands() {
+        e.command(&c);
+    }
+    e.dio1.push(PinT::get(State::Low));
+    let mut radio = e.radio();
+    radio.init().unwrap();
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    assert_eq!(radio.receive(1_000, &mut buf), None);
+    assert_eq!(radio.stats.errors, 1);
+    // Down: nothing touches the radio until the retry is due.
+    assert_eq!(radio.receive(2_000, &mut buf), None);
+    assert_eq!(radio.receive(1_000 + REINIT_EVERY_MS, &mut buf), None);
+    assert_eq!(radio.stats.reinits, 1);
+    done(radio);
 }

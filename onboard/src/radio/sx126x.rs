@@ -8,7 +8,8 @@
 //! block: [`Radio::transmit`] starts it, a later [`Radio::receive`] sees
 //! TxDone on DIO1 and returns to continuous receive (the radio is half
 //! duplex, as in the simulator's channel model). Every frame goes through
-//! the duty-cycle governor first.
+//! the duty-cycle governor first. A radio that stops answering mid-mission
+//! is re-initialised every [`REINIT_EVERY_MS`].
 //!
 //! `sx126x` 0.3 (the kept driver crate) was not used: its waits on BUSY
 //! and DIO1 are unbounded loops and it needs a `critical-section`
@@ -106,7 +107,12 @@ pub struct Sx126xStats {
     /// SPI, GPIO or BUSY failures (each leaves the radio re-armed for
     /// receive when it can be).
     pub errors: u32,
+    /// Full re-initialisations after the radio went down mid-mission.
+    pub reinits: u32,
 }
+
+/// A radio that went down after working is initialised again this often.
+pub const REINIT_EVERY_MS: u64 = 5_000;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Mode {
@@ -128,6 +134,10 @@ pub struct Sx126x<SPI, BUSY, DIO1, RST, D> {
     settings: RadioSettings,
     governor: DutyCycle,
     mode: Mode,
+    /// It worked once (a radio that never did is a wiring problem, said
+    /// at start; one that stops is re-initialised).
+    worked: bool,
+    retry_at_ms: u64,
     pub stats: Sx126xStats,
 }
 
@@ -172,6 +182,8 @@ where
             governor: DutyCycle::for_settings(&settings),
             settings,
             mode: Mode::Down,
+            worked: false,
+            retry_at_ms: 0,
             stats: Sx126xStats::default(),
         }
     }
@@ -248,7 +260,9 @@ where
         let r = REG_SYNC_WORD.to_be_bytes();
         let w = SYNC_WORD_PRIVATE.to_be_bytes();
         self.command(&[op::WRITE_REGISTER, r[0], r[1], w[0], w[1]])?;
-        self.listen()
+        self.listen()?;
+        self.worked = true;
+        Ok(())
     }
 
     fn packet_params(&mut self, payload_len: u8) -> Result<(), Sx126xError> {
@@ -361,11 +375,13 @@ where
         }
     }
 
-    /// After an error: count it and try to get back to receiving.
-    fn recover(&mut self) {
+    /// After an error: count it and try to get back to receiving; if even
+    /// that fails the radio is down until its next re-initialisation.
+    fn recover(&mut self, now_ms: u64) {
         self.stats.errors += 1;
         if self.mode != Mode::Down && self.listen().is_err() {
             self.mode = Mode::Down;
+            self.retry_at_ms = now_ms + REINIT_EVERY_MS;
         }
     }
 }
@@ -383,7 +399,7 @@ where
         // A finished transmission is noticed first (a frame heard just
         // now is dropped: the radio is half duplex anyway).
         if matches!(self.mode, Mode::Tx { .. }) && self.service(now_ms, &mut scratch).is_err() {
-            self.recover();
+            self.recover(now_ms);
         }
         match self.mode {
             Mode::Down => {
@@ -405,18 +421,26 @@ where
             return;
         }
         if self.start_tx(now_ms, frame).is_err() {
-            self.recover();
+            self.recover(now_ms);
         }
     }
 
     fn receive(&mut self, now_ms: u64, buf: &mut [u8; MAX_FRAME_LEN]) -> Option<usize> {
         if self.mode == Mode::Down {
-            return None;
+            if !self.worked || now_ms < self.retry_at_ms {
+                return None;
+            }
+            self.retry_at_ms = now_ms + REINIT_EVERY_MS;
+            self.stats.reinits += 1;
+            if self.init().is_err() {
+                self.stats.errors += 1;
+                return None;
+            }
         }
         match self.service(now_ms, buf) {
             Ok(got) => got,
             Err(_) => {
-                self.recover();
+                self.recover(now_ms);
                 None
             }
         }
