@@ -21,9 +21,11 @@ pub enum HubMessage {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct HubPoll {
     pub now_ms: u64,
-    /// `[row, col]`, `None` without a fix.
+    /// `[row, col]`, `None` without a fix (and always `None` when the
+    /// boat's autopilot, over MAVLink, is its position source).
     pub cell: Option<[u8; 2]>,
-    /// `[percent, steps_left]`, `None` without battery monitoring.
+    /// `[percent, steps_left]`, `None` without battery monitoring (or
+    /// over MAVLink).
     pub charge: Option<(u8, u32)>,
     /// Frames heard by `now_ms`, hex.
     pub frames: Vec<String>,
