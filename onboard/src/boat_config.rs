@@ -270,7 +270,14 @@ pub fn parse(text: &str) -> Result<BoatConfig, String> {
         }
         (None, false) => None,
     };
-    if !matches!(raw.link, LinkToml::SimHub { .. }) && autopilot.is_none() {
+    let real_link = !matches!(raw.link, LinkToml::SimHub { .. });
+    if real_link && timing.t0_ms == 0 {
+        return Err(
+            "timing.t0_ms: a boat on a real link needs the mission's start (Unix milliseconds, the same on every boat)"
+                .into(),
+        );
+    }
+    if real_link && autopilot.is_none() {
         return Err(
             "autopilot: a boat on a real link needs its autopilot (an [autopilot] table with endpoint)"
                 .into(),

@@ -250,6 +250,13 @@ where
     let id = cfg.raw.boat_id;
     let t = cfg.timing;
     let now = wall_ms();
+    let end = t.t0_ms + u64::from(cfg.raw.mission_steps) * t.step_ms;
+    if now >= end {
+        return Err(format!(
+            "timing.t0_ms: the mission ({} steps from {} ms) ended at {end} ms, before now ({now} ms)",
+            cfg.raw.mission_steps, t.t0_ms
+        ));
+    }
     if cfg.raw.join || now > t.t0_ms + t.step_ms {
         eprintln!("onboard: boat {id}: joining the mission under way at {now} ms");
         agent.join_at(now);

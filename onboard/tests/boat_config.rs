@@ -190,6 +190,7 @@ fn broken_radio_autopilot_and_geo_keys_are_named() {
             "geo",
         ),
         ("busy_line = 20", "busy_lines = 20", "busy_lines"),
+        ("t0_ms = 1796000000000", "t0_ms = 0", "timing.t0_ms"),
     ];
     for (from, to, key) in cases {
         let text = REAL.replacen(from, to, 1);
@@ -229,4 +230,16 @@ fn an_autopilot_without_a_place_on_earth_is_refused() {
         err.contains("geo: the autopilot speaks latitude/longitude"),
         "{err}"
     );
+}
+
+#[test]
+fn a_mission_that_is_already_over_is_refused_by_name() {
+    // A start in 2001: its 30 steps of 15 minutes ended long ago.
+    let past = REAL
+        .replacen("t0_ms = 1796000000000", "t0_ms = 1000000000000", 1)
+        .replacen("kind = \"sx126x\"", "kind = \"udp\"\nbind = \"127.0.0.1:0\"\npeers = []", 1)
+        .replacen("spi = \"/dev/spidev0.0\"\ngpio_chip = \"/dev/gpiochip0\"\nbusy_line = 20\ndio1_line = 16\nreset_line = 18\n", "", 1);
+    let (code, err) = run_onboard("over", &past);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("timing.t0_ms: the mission (30 steps"), "{err}");
 }
