@@ -6,7 +6,7 @@
 
 use std::net::{SocketAddr, UdpSocket};
 
-use mavlink::dialects::ardupilotmega::MavMessage;
+use mavlink::dialects::ardupilotmega::{MavFrame, MavMessage};
 use mavlink::{MavHeader, MavlinkReader, MavlinkVersion};
 use onboard::agent::Charge;
 use onboard::autopilot::{ROVER_GUIDED, autopilot_report};
@@ -76,8 +76,7 @@ impl SimAutopilot {
                 Ok((_, MavMessage::SET_POSITION_TARGET_GLOBAL_INT(t))) => {
                     let frame_ok = matches!(
                         t.coordinate_frame,
-                        mavlink::dialects::ardupilotmega::MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
-                            | mavlink::dialects::ardupilotmega::MavFrame::MAV_FRAME_GLOBAL
+                        MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT | MavFrame::MAV_FRAME_GLOBAL
                     );
                     let cell = self
                         .frame

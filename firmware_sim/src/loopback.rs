@@ -375,12 +375,8 @@ pub fn run_processes(
             link: LinkToml::SimHub { hub: hub.clone() },
             autopilot: autopilots.get(i).map(|a| AutopilotToml {
                 endpoint: a.endpoint(),
-                system_id: None,
                 target_system: Some(1),
-                guided_mode: None,
-                lost_after_ms: None,
-                border_band_m: None,
-                full_battery_steps: None,
+                ..AutopilotToml::default()
             }),
             geo: loopback.mavlink.then_some(GeoToml {
                 origin: SIM_ORIGIN,

@@ -89,7 +89,7 @@ pub enum LinkToml {
 }
 
 /// `[autopilot]`: MAVLink 2 to ArduPilot.
-#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct AutopilotToml {
     /// `udpin:ADDR:PORT`, `udpout:ADDR:PORT` or `serial:DEVICE:BAUD`.
@@ -153,6 +153,13 @@ fn one_percent() -> f64 {
     1.0
 }
 
+/// Where the autopilot is and how to talk to it, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AutopilotLink {
+    pub endpoint: String,
+    pub settings: AutopilotSettings,
+}
+
 /// A validated configuration.
 #[derive(Debug, Clone)]
 pub struct BoatConfig {
@@ -162,8 +169,8 @@ pub struct BoatConfig {
     pub timing: Timing,
     pub launch: heapless::Vec<Cell, { crate::capacity::MAX_BOATS }>,
     pub view: ViewConfig,
-    /// The autopilot's settings, when there is one.
-    pub autopilot: Option<AutopilotSettings>,
+    /// The autopilot, when there is one.
+    pub autopilot: Option<AutopilotLink>,
     /// The radio's settings, validated (real radio links).
     pub radio: Option<RadioSettings>,
 }
@@ -237,18 +244,21 @@ pub fn parse(text: &str) -> Result<BoatConfig, String> {
     }
     let autopilot = raw.autopilot.as_ref().map(|a| {
         let d = AutopilotSettings::default();
-        AutopilotSettings {
-            system_id: a.system_id.unwrap_or(d.system_id),
-            target_system: a.target_system,
-            guided_mode: a.guided_mode.unwrap_or(d.guided_mode),
-            lost_after_ms: a.lost_after_ms.unwrap_or(d.lost_after_ms),
-            border_band_m: a.border_band_m.unwrap_or(d.border_band_m),
-            full_battery_steps: a.full_battery_steps.unwrap_or(d.full_battery_steps),
-            step_ms: timing.step_ms,
-            ..d
+        AutopilotLink {
+            endpoint: a.endpoint.clone(),
+            settings: AutopilotSettings {
+                system_id: a.system_id.unwrap_or(d.system_id),
+                target_system: a.target_system,
+                guided_mode: a.guided_mode.unwrap_or(d.guided_mode),
+                lost_after_ms: a.lost_after_ms.unwrap_or(d.lost_after_ms),
+                border_band_m: a.border_band_m.unwrap_or(d.border_band_m),
+                full_battery_steps: a.full_battery_steps.unwrap_or(d.full_battery_steps),
+                step_ms: timing.step_ms,
+                ..d
+            },
         }
     });
-    if let Some(a) = &autopilot {
+    if let Some(AutopilotLink { settings: a, .. }) = &autopilot {
         if a.lost_after_ms == 0 {
             return Err("autopilot.lost_after_ms: must be above 0".into());
         }

@@ -91,20 +91,14 @@ pub fn run(config: &Path) -> Result<(), String> {
     let map: Arc<Map> = Arc::from(file.map);
     // The autopilot first: a wrong endpoint or a map not on Earth is a
     // configuration error, before the model is even loaded.
-    let autopilot = match cfg.autopilot {
+    let autopilot = match &cfg.autopilot {
         None => None,
-        Some(settings) => {
+        Some(link) => {
             let frame = geo.ok_or(
                 "geo: the autopilot speaks latitude/longitude; put the map on Earth with [geo] origin = [lat, lon] in boat.toml or map.toml",
             )?;
-            let endpoint = &cfg
-                .raw
-                .autopilot
-                .as_ref()
-                .map(|a| a.endpoint.clone())
-                .unwrap_or_default();
-            let state = AutopilotState::new(settings, frame, map.rows(), map.cols());
-            Some(MavlinkVessel::connect(endpoint, state)?)
+            let state = AutopilotState::new(link.settings, frame, map.rows(), map.cols());
+            Some(MavlinkVessel::connect(&link.endpoint, state)?)
         }
     };
     let agents = usize::from(cfg.raw.fleet_size);

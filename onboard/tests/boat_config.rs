@@ -155,7 +155,7 @@ fn a_real_boat_config_loads_with_its_radio_and_autopilot() {
     assert_eq!(radio.lora.bandwidth_hz, 125_000);
     // 1 % of an hour.
     assert_eq!(radio.duty_budget_us_per_hour, 36_000_000);
-    let ap = c.autopilot.unwrap();
+    let ap = c.autopilot.unwrap().settings;
     assert_eq!(ap.guided_mode, onboard::autopilot::ROVER_GUIDED);
     assert_eq!(ap.step_ms, 900_000);
 }
