@@ -18,8 +18,9 @@ import torch
 
 from trainer_export import _env, golden
 from trainer_export.export import export_policy
-from trainer_export.nets import DuelingQNet
-from trainer_export.train import TrainConfig, train
+from trainer_export.nets import ACTIONS, DuelingQNet, FieldQNet
+from trainer_export.replay import NStep, Replay
+from trainer_export.train import TrainConfig, make_net, train
 
 REPO = Path(__file__).resolve().parents[2]
 MAP = str(REPO / "maps" / "ypacarai_14x10")
@@ -101,9 +102,11 @@ def test_training_is_deterministic_for_a_seed(tmp_path):
     assert [r.rsplit(",", 1)[0] for r in rows_a] == [r.rsplit(",", 1)[0] for r in rows_b]
 
 
-@pytest.mark.parametrize("algorithm", ["ddql", "dueling", "idql"])
-def test_smoke_train_export_and_onnxruntime_reproduces_the_golden_vectors(tmp_path, algorithm):
-    cfg = tiny(tmp_path, algorithm=algorithm)
+@pytest.mark.parametrize("algorithm,trunk", [("ddql", "dense"), ("dueling", "dense"), ("idql", "dense"),
+                                             ("ddql", "field"), ("dueling", "field")])
+def test_smoke_train_export_and_onnxruntime_reproduces_the_golden_vectors(tmp_path, algorithm, trunk):
+    extra = dict(filters=8, conv_layers=2) if trunk == "field" else {}
+    cfg = tiny(tmp_path, algorithm=algorithm, trunk=trunk, **extra)
     result = train(cfg)
     run = Path(cfg.run_dir)
     for name in ["episodes.csv", "eval.csv", "learning_curve.png", "summary.json", "config.json", "best.pt"]:
@@ -127,6 +130,8 @@ def test_smoke_train_export_and_onnxruntime_reproduces_the_golden_vectors(tmp_pa
     expected = [2, 3, 14, 10] if algorithm == "idql" else [3, 14, 10]
     assert isinstance(dims[0], str) and dims[1:] == expected, dims
     assert props["input_layout"] == ("per_boat" if algorithm == "idql" else "shared")
+    assert props["architecture"] == result.net.architecture
+    assert props["architecture"].endswith("-field") == (trunk == "field")
     assert props["observation_encoding"] == ("lakepatrol-rgb-ego" if algorithm == "idql" else "lakepatrol-rgb")
 
     header, inputs, outputs = golden.read(gold)
@@ -151,6 +156,73 @@ def test_dueling_q_is_value_plus_mean_free_advantage():
     q = net(x)
     v = net.value(net.trunk(x)).view(-1, 1)
     assert torch.allclose(q.mean(dim=2), v.expand(-1, 3), atol=1e-6)
+
+
+def test_n_step_returns_sum_discounted_rewards_and_stop_at_the_episode_end():
+    replay = Replay(16, (1,), 2, np.random.default_rng(0))
+    acc = NStep(3, 0.5, 1, replay)
+    for t in range(5):  # rewards t and 10 t for the two boats; the episode ends after step 4
+        acc.add(np.array([[t]], np.float32), np.array([[t, 7 - t]]), np.array([[t, 10 * t]], np.float32),
+                np.array([[t + 1]], np.float32), np.array([t == 4]))
+    assert len(replay) == 5
+    got = [(replay.s[i, 0], replay.r[i].tolist(), replay.s2[i, 0], replay.done[i], replay.discount[i]) for i in range(5)]
+    # Three full 3-step transitions, then the two cut short by the end.
+    assert got[0] == (0, [0 + 0.5 * 1 + 0.25 * 2, 10 * (0.5 * 1 + 0.25 * 2)], 3, 0.0, 0.125)
+    assert got[1] == (1, [1 + 0.5 * 2 + 0.25 * 3, 10 * (1 + 0.5 * 2 + 0.25 * 3)], 4, 0.0, 0.125)
+    assert got[2] == (2, [2 + 0.5 * 3 + 0.25 * 4, 10 * (2 + 0.5 * 3 + 0.25 * 4)], 5, 1.0, 0.125)
+    assert got[3] == (3, [3 + 0.5 * 4, 10 * (3 + 0.5 * 4)], 5, 1.0, 0.25)
+    assert got[4] == (4, [4, 40], 5, 1.0, 0.5)
+    assert replay.a[0].tolist() == [0, 7] and replay.a[4].tolist() == [4, 3]
+    # One-step transitions are the plain ones, discounted by gamma.
+    one = Replay(4, (1,), 1, np.random.default_rng(0))
+    NStep(1, 0.95, 1, one).add(np.zeros((1, 1), np.float32), np.array([[2]]), np.array([[1.5]], np.float32),
+                               np.ones((1, 1), np.float32), np.array([False]))
+    assert (one.r[0, 0], one.done[0], one.discount[0]) == (1.5, 0.0, np.float32(0.95))
+    with pytest.raises(ValueError, match="n-step 0"):
+        NStep(0, 0.95, 1, one)
+
+
+def _painted(images: torch.Tensor, cells: list[tuple[int, int]]) -> torch.Tensor:
+    """``images`` with boat i painted in its colour at ``cells[i]``."""
+    colours = _env.contract()["agent_colours"]
+    images = images.clone()
+    for i, (r, c) in enumerate(cells):
+        images[:, :, r, c] = torch.tensor(colours[i])
+    return images
+
+
+def test_field_head_reads_each_boats_q_maps_at_its_own_cell():
+    torch.manual_seed(0)
+    net = FieldQNet(3, 14, 10, 3, _env.contract()["agent_colours"], filters=8, layers=3)
+    # Water grays everywhere (all three channels equal), land in one row.
+    gray = torch.rand(2, 1, 14, 10).expand(-1, 3, -1, -1).clone()
+    gray[:, :, 0, :] = torch.tensor([0.4, 0.2, 0.2])[:, None]
+    cells = [(3, 4), (3, 5), (9, 1)]
+    x = _painted(gray, cells)
+    q = net(x)
+    maps = net.field(x)[0].view(2, 3, ACTIONS, 14, 10)
+    for i, (r, c) in enumerate(cells):
+        assert torch.allclose(q[:, i], maps[:, i, :, r, c], atol=1e-6)
+    # A boat that is not on the image (dead: painted in the dead colour)
+    # reads nothing: its Q-values are exactly zero.
+    x[:, :, 9, 1] = torch.tensor([0.8, 0.3, 0.8])
+    assert torch.equal(net(x)[:, 2], torch.zeros(2, ACTIONS))
+
+
+def test_dueling_field_q_is_value_plus_mean_free_advantage():
+    net = FieldQNet(3, 14, 10, 2, _env.contract()["agent_colours"], filters=8, layers=2, dueling=True)
+    x = _painted(torch.rand(4, 1, 14, 10).expand(-1, 3, -1, -1), [(5, 5), (6, 2)])
+    v = net.value(net.field(x)[1]).view(-1, 1)
+    assert torch.allclose(net(x).mean(dim=2), v.expand(-1, 2), atol=1e-6)
+
+
+def test_trunk_choice_is_checked(tmp_path):
+    with pytest.raises(ValueError, match="trunk 'field' is for ddql and dueling"):
+        make_net(tiny(tmp_path, algorithm="idql", trunk="field"), (3, 14, 10))
+    with pytest.raises(ValueError, match="trunk 'wide'"):
+        make_net(tiny(tmp_path, trunk="wide"), (3, 14, 10))
+    with pytest.raises(ValueError, match="conv layers 0"):
+        make_net(tiny(tmp_path, trunk="field", conv_layers=0), (3, 14, 10))
 
 
 def test_baseline_evaluation_matches_firmware_sim(tmp_path):

@@ -1,10 +1,13 @@
-"""The paper's Q-networks (Section IV, Fig. 7, 8 and 10).
+"""The Q-networks: the paper's (Section IV, Fig. 7, 8 and 10) and a fully
+convolutional alternative.
 
 All take the observation image ``[batch, 3, rows, cols]`` and return Q-values
 ``[batch, agents, 8]`` (the IDQL wrapper takes ``[batch, agents, 3, rows,
-cols]``, one ego image per boat). Trunk: one 3x3 convolution with 16
-filters (padding 1) and three dense layers of 512, ReLU between layers and
-none on the output (the authors' ReLU on Q was a slip).
+cols]``, one ego image per boat). The paper's trunk ("dense"): one 3x3
+convolution with 16 filters (padding 1) and three dense layers of 512, ReLU
+between layers and none on the output (the authors' ReLU on Q was a slip).
+The "field" trunk (:class:`FieldQNet`) keeps the contract but not the dense
+layers: see ``docs/RESULTS.md`` for why it exists.
 """
 
 from __future__ import annotations
@@ -90,6 +93,64 @@ class IndependentQNets(nn.Module):
 
     def forward(self, state: torch.Tensor) -> torch.Tensor:
         return torch.stack([net(state[:, i]) for i, net in enumerate(self.nets)], dim=1)
+
+
+class _ConvField(nn.Module):
+    """A fully convolutional trunk: ``layers`` 3x3 convolutions (padding 1,
+    ReLU), each after the first also fed the image-wide mean of its input
+    (global context: where the rest of the lake still waits), then a 1x1
+    convolution to ``outputs`` maps. Translation equivariant: what it learns
+    about one cell holds for every cell."""
+
+    def __init__(self, channels: int, filters: int, layers: int, outputs: int):
+        super().__init__()
+        if layers < 1:
+            raise ValueError(f"conv layers {layers}: expected at least 1")
+        self.first = nn.Conv2d(channels, filters, kernel_size=3, padding=1)
+        self.convs = nn.ModuleList(nn.Conv2d(filters, filters, kernel_size=3, padding=1) for _ in range(layers - 1))
+        self.context = nn.ModuleList(nn.Linear(filters, filters) for _ in range(layers - 1))
+        self.out = nn.Conv2d(filters, outputs, kernel_size=1)
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        h = torch.relu(self.first(x))
+        for conv, context in zip(self.convs, self.context):
+            g = context(h.mean(dim=(2, 3)))
+            h = torch.relu(conv(h) + g[:, :, None, None])
+        return self.out(h), h.mean(dim=(2, 3))
+
+
+class FieldQNet(nn.Module):
+    """DDQL on a fully convolutional trunk (not the paper's dense trunk):
+    the shared trunk maps the whole image to 8 Q-maps per boat, and boat
+    i's head reads its maps at the cell painted in boat i's colour (a mask
+    computed from the image itself, so the exported graph needs nothing
+    but the image). Same contract: ``[batch, 3, H, W]`` in, ``[batch,
+    agents, 8]`` out. With ``dueling``, Q = V + (A - mean A) with V from the
+    trunk's pooled features."""
+
+    def __init__(self, channels: int, rows: int, cols: int, agents: int, colours, filters: int = 32,
+                 layers: int = 4, dueling: bool = False):
+        super().__init__()
+        if len(colours) < agents:
+            raise ValueError(f"{agents} agents but only {len(colours)} boat colours")
+        self.agents, self.rows, self.cols = agents, rows, cols
+        self.dueling = dueling
+        self.architecture = "dueling-field" if dueling else "ddql-field"
+        self.field = _ConvField(channels, filters, layers, agents * ACTIONS)
+        self.value = nn.Linear(filters, 1) if dueling else None
+        self.register_buffer("colours", torch.tensor(colours[:agents], dtype=torch.float32).view(1, agents, 3, 1, 1))
+
+    def forward(self, state: torch.Tensor) -> torch.Tensor:
+        maps, pooled = self.field(state)
+        maps = maps.view(-1, self.agents, ACTIONS, self.rows, self.cols)
+        # 1 exactly on boat i's cell, 0 elsewhere: the nearest other colour
+        # (boat, land, dead boat, any water gray) is >= 0.5 away in L1.
+        distance = (state.unsqueeze(1) - self.colours).abs().sum(dim=2)  # [B, agents, H, W]
+        mask = torch.relu(1.0 - 4.0 * distance).unsqueeze(2)  # [B, agents, 1, H, W]
+        q = (maps * mask).sum(dim=(3, 4))  # [B, agents, 8]
+        if self.dueling:
+            q = self.value(pooled).view(-1, 1, 1) + q - q.mean(dim=2, keepdim=True)
+        return q
 
 
 ARCHITECTURES = {

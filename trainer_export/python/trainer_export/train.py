@@ -26,8 +26,8 @@ from tqdm import tqdm
 
 from . import _env
 from .evaluate import evaluate
-from .nets import ACTIONS, ARCHITECTURES
-from .replay import Replay
+from .nets import ACTIONS, ARCHITECTURES, FieldQNet
+from .replay import NStep, Replay
 
 
 @dataclass
@@ -50,14 +50,23 @@ class TrainConfig:
     epsilon_fraction: float = 0.4
     #: Hard copy of the online net into the target net every N episodes.
     target_sync_episodes: int = 100
-    #: Gradient steps per environment step (Algorithm 1: one).
-    grad_steps_per_env_step: int = 1
+    #: Gradient steps per environment step (Algorithm 1: one); a fraction
+    #: (0.25) takes one step every 1/fraction environment steps.
+    grad_steps_per_env_step: float = 1.0
+    #: Steps of reward summed before bootstrapping (Algorithm 1: one).
+    n_step: int = 1
     #: Environments stepped together (the paper: one).
     envs: int = 1
     #: Transitions collected before the first gradient step.
     warmup: int = 32
     filters: int = 16
     hidden: int = 512
+    #: "dense": the paper's trunk (one convolution, three dense layers);
+    #: "field": fully convolutional, each boat's head read at its own cell
+    #: (ddql and dueling only; see nets.FieldQNet).
+    trunk: str = "dense"
+    #: Convolutions of the "field" trunk.
+    conv_layers: int = 4
     mission_steps: int = 30
     failure_probability: float = 0.05
     threads: int = 2
@@ -95,19 +104,26 @@ def _seed_everything(seed: int) -> np.random.Generator:
 
 def make_net(cfg: TrainConfig, image_shape) -> torch.nn.Module:
     c, h, w = image_shape
+    if cfg.trunk == "field":
+        if cfg.algorithm == "idql":
+            raise ValueError("trunk 'field' is for ddql and dueling (IDQL's ego view has no per-boat colours)")
+        return FieldQNet(c, h, w, cfg.agents, _env.contract()["agent_colours"], filters=cfg.filters,
+                         layers=cfg.conv_layers, dueling=cfg.algorithm == "dueling")
+    if cfg.trunk != "dense":
+        raise ValueError(f"trunk {cfg.trunk!r}: expected 'dense' or 'field'")
     arch = ARCHITECTURES[cfg.algorithm]
     return arch(c, h, w, cfg.agents, filters=cfg.filters, hidden=cfg.hidden)
 
 
 def _gradient_step(net, target, optimiser, replay: Replay, cfg: TrainConfig) -> float:
-    s, a, r, s2, done = replay.sample(cfg.batch_size)
+    s, a, r, s2, done, discount = replay.sample(cfg.batch_size)
     q = net(s).gather(2, a.unsqueeze(2)).squeeze(2)  # [B, N]
     with torch.no_grad():
         # Double DQN, per sample and per boat: the online net picks a', the
         # target net values it.
         best = net(s2).argmax(dim=2, keepdim=True)  # [B, N, 1]
         next_q = target(s2).gather(2, best).squeeze(2)  # [B, N]
-        y = r + cfg.gamma * (1.0 - done).unsqueeze(1) * next_q
+        y = r + (discount * (1.0 - done)).unsqueeze(1) * next_q
     loss = F.smooth_l1_loss(q, y)
     optimiser.zero_grad(set_to_none=True)
     loss.backward()
@@ -138,6 +154,10 @@ def train(cfg: TrainConfig) -> TrainResult:
         optimiser = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     obs = env.reset()
     replay = Replay(cfg.memory, obs.shape[1:], cfg.agents, rng)
+    nstep = NStep(cfg.n_step, cfg.gamma, cfg.envs, replay)
+    if cfg.grad_steps_per_env_step <= 0:
+        raise ValueError(f"grad steps per env step {cfg.grad_steps_per_env_step}: expected > 0")
+    owed = 0.0  # gradient steps earned and not yet taken
 
     start = time.monotonic()
     episode = 0
@@ -164,10 +184,12 @@ def train(cfg: TrainConfig) -> TrainResult:
             explore = rng.random(greedy.shape) < eps
             actions = np.where(explore, rng.integers(0, ACTIONS, size=greedy.shape), greedy).astype(np.int64)
             next_obs, rewards, dones, finished = env.step(actions)
-            replay.add(obs, actions, rewards, next_obs, dones)
+            nstep.add(obs, actions, rewards, next_obs, dones)
             obs = next_obs
             if len(replay) >= max(cfg.warmup, cfg.batch_size):
-                for _ in range(cfg.envs * cfg.grad_steps_per_env_step):
+                owed += cfg.envs * cfg.grad_steps_per_env_step
+                while owed >= 1.0:
+                    owed -= 1.0
                     last_losses.append(_gradient_step(net, target, optimiser, replay, cfg))
             for (_, reward, mu, collisions, illegal) in finished:
                 episode += 1

@@ -10,7 +10,7 @@ use firmware_sim::env::{Charges, EnvConfig, episode_seed};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3};
 use onboard::map_file;
 use onboard::world::Map;
-use onboard::world::observation::{CHANNELS, EGO_ENCODING, SHARED_ENCODING};
+use onboard::world::observation::{AGENT_COLOURS, CHANNELS, EGO_ENCODING, SHARED_ENCODING};
 use protocol::Move;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -47,6 +47,7 @@ fn contract<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("action_order", Move::ACTION_ORDER)?;
     d.set_item("channels", CHANNELS)?;
+    d.set_item("agent_colours", AGENT_COLOURS.map(|c| c.to_vec()).to_vec())?;
     d.set_item("shared_encoding", SHARED_ENCODING.name)?;
     d.set_item("shared_encoding_version", SHARED_ENCODING.version)?;
     d.set_item("ego_encoding", EGO_ENCODING.name)?;
