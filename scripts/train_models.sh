@@ -10,20 +10,23 @@ cd "$(dirname "$0")/.."
 MAP=maps/ypacarai_14x10
 RUNS="${RUNS:-runs}"
 
+# The DDQL and dueling policies run on the fully convolutional "field"
+# trunk; IDQL keeps the paper's dense trunk (session-2 settings), as the
+# comparison. They differ from the paper's Table 2 defaults (lr 1e-4,
+# epsilon over 40 %, target copy every 100 episodes) to fit this project's
+# CPU budget; docs/RESULTS.md says why and what it cost.
+FIELD="--trunk field --filters 32 --conv-layers 4 --target-sync-episodes 10"
 declare -A ARGS=(
-    [ddql_n3]="--agents 3 --algorithm ddql --episodes 3000"
-    [ddql_n1]="--agents 1 --algorithm ddql --episodes 2000"
-    [ddql_n2]="--agents 2 --algorithm ddql --episodes 2000"
-    [ddql_n4]="--agents 4 --algorithm ddql --episodes 2000"
-    [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 2000"
-    [dueling_n3]="--agents 3 --algorithm dueling --episodes 2000"
-    [dueling_n1]="--agents 1 --algorithm dueling --episodes 2000"
-    [idql_n3]="--agents 3 --algorithm idql --episodes 1000"
+    [ddql_n3]="--agents 3 --algorithm ddql --episodes 2500 $FIELD"
+    [ddql_n1]="--agents 1 --algorithm ddql --episodes 1500 $FIELD"
+    [ddql_n2]="--agents 2 --algorithm ddql --episodes 1500 $FIELD"
+    [ddql_n4]="--agents 4 --algorithm ddql --episodes 1500 $FIELD"
+    [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1500 $FIELD"
+    [dueling_n3]="--agents 3 --algorithm dueling --episodes 1500 $FIELD"
+    [dueling_n1]="--agents 1 --algorithm dueling --episodes 1500 $FIELD"
+    [idql_n3]="--agents 3 --algorithm idql --episodes 1000 --hidden 256 --target-sync-episodes 50"
 )
-# Common to all shipped runs. They differ from the paper's Table 2 defaults
-# (hidden 512, lr 1e-4, epsilon over 40 %, target copy every 100 episodes)
-# to fit this project's CPU budget; docs/RESULTS.md says why and what it cost.
-COMMON="${COMMON:---threads 2 --seed 0 --hidden 256 --lr 5e-4 --epsilon-fraction 0.3 --target-sync-episodes 50}"
+COMMON="${COMMON:---threads 2 --seed 0 --lr 5e-4 --epsilon-fraction 0.3}"
 
 names=("$@")
 [ ${#names[@]} -gt 0 ] || names=(ddql_n3 ddql_n1 ddql_n2 ddql_n4 ddql_n3_battery dueling_n3 dueling_n1 idql_n3)

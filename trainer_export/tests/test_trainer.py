@@ -182,6 +182,17 @@ def test_n_step_returns_sum_discounted_rewards_and_stop_at_the_episode_end():
         NStep(0, 0.95, 1, one)
 
 
+def test_fractional_gradient_steps_per_environment_step(tmp_path):
+    # 8 episodes of 30 steps; updates start once the memory holds 32
+    # transitions (warmup), so at one per step: steps 32..240.
+    full = train(tiny(tmp_path / "a")).summary["gradient_steps"]
+    half = train(tiny(tmp_path / "b", grad_steps_per_env_step=0.5)).summary["gradient_steps"]
+    assert full == 8 * 30 - 32 + 1
+    assert half == full // 2
+    with pytest.raises(ValueError, match="grad steps per env step 0"):
+        train(tiny(tmp_path / "c", grad_steps_per_env_step=0.0))
+
+
 def _painted(images: torch.Tensor, cells: list[tuple[int, int]]) -> torch.Tensor:
     """``images`` with boat i painted in its colour at ``cells[i]``."""
     colours = _env.contract()["agent_colours"]

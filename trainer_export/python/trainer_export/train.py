@@ -165,7 +165,7 @@ def train(cfg: TrainConfig) -> TrainResult:
     best_state = copy.deepcopy(net.state_dict())
     evals = []
     time_to = {}
-    last_losses = []
+    grad_steps = 0
     episodes_file = open(run / "episodes.csv", "w", newline="")
     ep_csv = csv.writer(episodes_file)
     ep_csv.writerow(["episode", "reward", "mu", "collisions", "illegal", "epsilon", "wall_s"])
@@ -190,7 +190,8 @@ def train(cfg: TrainConfig) -> TrainResult:
                 owed += cfg.envs * cfg.grad_steps_per_env_step
                 while owed >= 1.0:
                     owed -= 1.0
-                    last_losses.append(_gradient_step(net, target, optimiser, replay, cfg))
+                    _gradient_step(net, target, optimiser, replay, cfg)
+                    grad_steps += 1
             for (_, reward, mu, collisions, illegal) in finished:
                 episode += 1
                 recent.append(reward)
@@ -234,6 +235,7 @@ def train(cfg: TrainConfig) -> TrainResult:
         "seed": cfg.seed,
         "batteries": cfg.batteries,
         "wall_time_s": round(wall, 1),
+        "gradient_steps": grad_steps,
         "final_mean_reward": round(float(np.mean(recent[-100:])) if recent else 0.0, 4),
         "best_eval_mean_reward": round(best_eval, 4),
         "best_eval_episode": next((e["episode"] for e in evals if e["r_mean"] == best_eval), None),
