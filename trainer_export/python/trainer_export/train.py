@@ -164,7 +164,6 @@ def train(cfg: TrainConfig) -> TrainResult:
     best_eval = -float("inf")
     best_state = copy.deepcopy(net.state_dict())
     evals = []
-    time_to = {}
     grad_steps = 0
     episodes_file = open(run / "episodes.csv", "w", newline="")
     ep_csv = csv.writer(episodes_file)
