@@ -17,6 +17,7 @@ use onboard::world::reward::mean_weighted_idleness;
 use protocol::Move;
 
 use crate::env::{ConfigError, Env, EnvConfig, StepOutcome, episode_seed};
+use crate::policy::{RolloutPolicy, SimPolicy};
 
 /// Which observations the batch writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,6 +65,8 @@ impl std::error::Error for BatchError {}
 #[derive(Debug, Clone)]
 pub struct BatchEnv {
     envs: Vec<Env>,
+    /// The episode seed each environment was last reset with.
+    episode_seeds: Vec<u64>,
     seed: u64,
     episodes_started: u64,
     view: BatchView,
@@ -111,15 +114,13 @@ impl BatchEnv {
         view: BatchView,
     ) -> Result<BatchEnv, ConfigError> {
         let mut envs = Vec::with_capacity(batch);
-        for k in 0..batch {
-            envs.push(Env::new(
-                map.clone(),
-                cfg.clone(),
-                episode_seed(seed, k as u64),
-            )?);
+        let episode_seeds: Vec<u64> = (0..batch as u64).map(|k| episode_seed(seed, k)).collect();
+        for &s in &episode_seeds {
+            envs.push(Env::new(map.clone(), cfg.clone(), s)?);
         }
         Ok(BatchEnv {
             envs,
+            episode_seeds,
             seed,
             episodes_started: batch as u64,
             view,
@@ -173,6 +174,7 @@ impl BatchEnv {
         let seed = episode_seed(self.seed, self.episodes_started);
         self.episodes_started += 1;
         self.envs[k].reset(seed);
+        self.episode_seeds[k] = seed;
         self.running[k] = Running::default();
     }
 
@@ -261,6 +263,29 @@ impl BatchEnv {
             }
             let marks = env.marks();
             onboard::baseline::deconflict(env.map(), &marks[..n], &rows[..n], &mut moves[..n]);
+            for (slot, m) in out[k * n..(k + 1) * n].iter_mut().zip(&moves) {
+                *slot = i64::from(m.code());
+            }
+        }
+        Ok(())
+    }
+}
+
+impl BatchEnv {
+    /// The rollout planner's move codes `[batch, agents]` for every
+    /// environment, each planned with its episode's seed: the moves
+    /// `firmware_sim evaluate --policy rollout:K` makes in that episode.
+    pub fn rollout_moves(
+        &self,
+        planner: &mut RolloutPolicy,
+        out: &mut [i64],
+    ) -> Result<(), BatchError> {
+        let n = self.agents();
+        check("moves", self.len() * n, out.len())?;
+        let mut moves = [Move::Stay; onboard::capacity::MAX_BOATS];
+        for (k, env) in self.envs.iter().enumerate() {
+            planner.reset(env, self.episode_seeds[k]);
+            planner.act(env, &mut moves[..n]);
             for (slot, m) in out[k * n..(k + 1) * n].iter_mut().zip(&moves) {
                 *slot = i64::from(m.code());
             }

@@ -270,6 +270,13 @@ impl Env {
         }
     }
 
+    /// Replaces the random stream that draws the move failures from here
+    /// on, leaving the mission as it is: a planner that plays a clone
+    /// forward with this must not know the real future failures.
+    pub fn reseed(&mut self, seed: u64) {
+        self.rng = Pcg64Mcg::seed_from_u64(seed);
+    }
+
     pub fn map(&self) -> &Map {
         &self.map
     }

@@ -166,7 +166,8 @@ struct WorldArgs {
 struct EvaluateArgs {
     #[command(flatten)]
     world: WorldArgs,
-    /// lawnmower, greedy, random, or an exported model FILE.onnx.
+    /// lawnmower, greedy, random, rollout[:SAMPLES] (a planner on the ground
+    /// truth: the headroom over greedy), or an exported model FILE.onnx.
     #[arg(long)]
     policy: String,
     #[arg(long, default_value_t = 100)]
@@ -214,7 +215,7 @@ fn evaluate(args: EvaluateArgs) -> Result<(), String> {
     } else {
         policy::baseline(&args.policy).ok_or_else(|| {
             format!(
-                "unknown --policy {:?}: expected lawnmower, greedy, random or a FILE.onnx",
+                "unknown --policy {:?}: expected lawnmower, greedy, random, rollout[:SAMPLES ≥ 1] or a FILE.onnx",
                 args.policy
             )
         })?

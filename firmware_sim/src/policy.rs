@@ -103,12 +103,119 @@ impl SimPolicy for RandomPolicy {
     }
 }
 
-/// A baseline by name: `lawnmower`, `greedy` or `random`.
+/// One step of policy improvement over greedy, by simulation: a centralised
+/// planner on the ground truth, the measure of what a learned policy could
+/// still gain over greedy (not something a boat runs: it simulates the
+/// whole fleet thousands of times per decision).
+///
+/// At every step, boat by boat in id order (the others on their current
+/// plan, greedy's to start with), each of the eight moves is tried on clones
+/// of the environment, the mission played to its end greedily; the boat
+/// keeps the move with the best mean total over `samples` rollouts. Each
+/// rollout draws its own move failures ([`Env::reseed`]; the same draws for
+/// every candidate of a step), so the planner does not know the real ones.
+#[derive(Debug)]
+pub struct RolloutPolicy {
+    samples: u64,
+    seed: u64,
+    plan: Vec<Move>,
+    moves: Vec<Move>,
+}
+
+impl RolloutPolicy {
+    /// The samples the `rollout` baseline averages per candidate move.
+    pub const DEFAULT_SAMPLES: u64 = 128;
+
+    /// A planner averaging `samples` (at least one) rollouts per move.
+    pub fn new(samples: u64) -> RolloutPolicy {
+        RolloutPolicy {
+            samples: samples.max(1),
+            seed: 0,
+            plan: Vec::new(),
+            moves: Vec::new(),
+        }
+    }
+
+    /// The mean total reward of `env` after `first`, played greedily to its end.
+    fn value(&mut self, env: &Env, first: &[Move]) -> f32 {
+        let mut sum = 0.0;
+        for k in 0..self.samples {
+            let mut sim = env.clone();
+            sim.reseed(crate::env::episode_seed(
+                self.seed ^ (u64::from(env.t()) << 32),
+                k,
+            ));
+            let mut total: f32 = sim.step(first).map_or(0.0, |o| o.rewards.iter().sum());
+            self.moves.resize(first.len(), Move::Stay);
+            while !sim.done() {
+                let marks = sim.marks();
+                greedy_moves(
+                    sim.map(),
+                    sim.visits(),
+                    sim.t(),
+                    &marks[..first.len()],
+                    &mut self.moves,
+                );
+                total += sim
+                    .step(&self.moves)
+                    .map_or(0.0, |o| o.rewards.iter().sum());
+            }
+            sum += total;
+        }
+        sum / self.samples as f32
+    }
+}
+
+impl SimPolicy for RolloutPolicy {
+    fn name(&self) -> String {
+        "rollout".into()
+    }
+
+    fn reset(&mut self, _env: &Env, seed: u64) {
+        // A stream distinct from the environment's own.
+        self.seed = seed ^ 0x0A11_0075_u64;
+    }
+
+    fn act(&mut self, env: &Env, out: &mut [Move]) {
+        let marks = env.marks();
+        greedy_moves(env.map(), env.visits(), env.t(), &marks[..out.len()], out);
+        let mut plan = std::mem::take(&mut self.plan);
+        plan.clear();
+        plan.extend_from_slice(out);
+        let mut best = self.value(env, &plan);
+        for i in 0..out.len() {
+            if env.boats()[i].dead {
+                continue;
+            }
+            for m in Move::ACTIONS {
+                plan[i] = m;
+                let v = self.value(env, &plan);
+                if v > best {
+                    best = v;
+                    out[i] = m;
+                }
+            }
+            plan[i] = out[i];
+        }
+        self.plan = plan;
+    }
+}
+
+/// A baseline by name: `lawnmower`, `greedy`, `random`, or `rollout` (the
+/// planner, [`RolloutPolicy::DEFAULT_SAMPLES`] rollouts per move;
+/// `rollout:K` for K, at least one).
 pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
+    if let Some(k) = name.strip_prefix("rollout:") {
+        return match k.parse::<u64>() {
+            Ok(k) if k >= 1 => Some(Box::new(RolloutPolicy::new(k))),
+            _ => None,
+        };
+    }
     match name {
         "lawnmower" | "lawn-mower" | "lmt" => Some(Box::new(LawnMowerPolicy::default())),
         "greedy" => Some(Box::new(GreedyPolicy)),
         "random" => Some(Box::new(RandomPolicy::default())),
+        "rollout" => Some(Box::new(RolloutPolicy::new(RolloutPolicy::DEFAULT_SAMPLES))),
         _ => None,
     }
 }

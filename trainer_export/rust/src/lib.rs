@@ -167,6 +167,23 @@ impl PyBatchEnv {
         Ok(PyArray1::from_vec(py, out).reshape([b, n])?.into_any())
     }
 
+    /// The rollout planner's move codes int64 `[batch, agents]` (0..8, 8 =
+    /// stay), `samples` rollouts per candidate move, each environment
+    /// planned with its episode's seed (the moves of `evaluate_baseline`'s
+    /// `rollout:K` in the same episode).
+    fn plan<'py>(&self, py: Python<'py>, samples: u64) -> PyResult<Bound<'py, PyAny>> {
+        if samples == 0 {
+            return Err(value_error("samples must be at least 1"));
+        }
+        let (b, n) = (self.inner.len(), self.inner.agents());
+        let mut out = vec![0i64; b * n];
+        let mut planner = firmware_sim::policy::RolloutPolicy::new(samples);
+        self.inner
+            .rollout_moves(&mut planner, &mut out)
+            .map_err(value_error)?;
+        Ok(PyArray1::from_vec(py, out).reshape([b, n])?.into_any())
+    }
+
     /// Steps all environments: returns `(observations, rewards, dones,
     /// finished)` where `finished` lists `(env, reward, mu, collisions,
     /// illegal)` for each episode that ended in this step.
@@ -217,7 +234,7 @@ impl PyBatchEnv {
     }
 }
 
-/// Evaluates a baseline (`lawnmower`, `greedy`, `random`) exactly as
+/// Evaluates a baseline (`lawnmower`, `greedy`, `random`, `rollout[:K]`) exactly as
 /// `firmware_sim evaluate` does; returns the Table-3 row as a dict.
 #[pyfunction]
 #[pyo3(signature = (map_dir, agents, policy, episodes=100, seed=0, batteries=false))]
