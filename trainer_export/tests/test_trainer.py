@@ -4,6 +4,8 @@ contract and golden vectors that ONNX Runtime reproduces."""
 
 from __future__ import annotations
 
+import csv
+import dataclasses
 import hashlib
 import json
 import os
@@ -20,7 +22,8 @@ from trainer_export import _env, golden
 from trainer_export.export import export_policy
 from trainer_export.nets import ACTIONS, DuelingQNet, FieldQNet
 from trainer_export.replay import NStep, Replay
-from trainer_export.train import TrainConfig, make_net, train
+from trainer_export.evaluate import evaluate
+from trainer_export.train import TrainConfig, _learning_rate, make_net, train
 
 REPO = Path(__file__).resolve().parents[2]
 MAP = str(REPO / "maps" / "ypacarai_14x10")
@@ -191,6 +194,83 @@ def test_fractional_gradient_steps_per_environment_step(tmp_path):
     assert half == full // 2
     with pytest.raises(ValueError, match="grad steps per env step 0"):
         train(tiny(tmp_path / "c", grad_steps_per_env_step=0.0))
+
+
+def test_learning_rate_schedules_run_from_lr_to_lr_final(tmp_path):
+    cfg = tiny(tmp_path, episodes=100, lr=1e-3, lr_final=1e-4)
+    assert _learning_rate(cfg, 0) == _learning_rate(cfg, 100) == 1e-3  # constant: the paper
+    lin = dataclasses.replace(cfg, lr_schedule="linear")
+    assert [_learning_rate(lin, e) for e in (0, 50, 100)] == pytest.approx([1e-3, 5.5e-4, 1e-4])
+    cos = dataclasses.replace(cfg, lr_schedule="cosine")
+    assert [_learning_rate(cos, e) for e in (0, 50, 100)] == pytest.approx([1e-3, 5.5e-4, 1e-4])
+    assert _learning_rate(cos, 25) > _learning_rate(lin, 25)
+    with pytest.raises(ValueError, match="lr schedule 'step'"):
+        train(tiny(tmp_path, lr_schedule="step"))
+
+
+def test_init_from_continues_a_run_and_counts_its_training(tmp_path):
+    first = train(tiny(tmp_path / "a", trunk="field", filters=4, conv_layers=2))
+    checkpoint = tmp_path / "a" / "run" / "best.pt"
+    cont = tiny(tmp_path / "b", trunk="field", filters=4, conv_layers=2, episodes=4, init_from=str(checkpoint))
+    second = train(cont)
+    # The starting net is evaluated before any step: its row is the first run's best.
+    rows = list(csv.DictReader(open(Path(cont.run_dir) / "eval.csv")))
+    assert rows[0]["episode"] == "0"
+    assert float(rows[0]["r_mean"]) == pytest.approx(first.summary["best_eval_mean_reward"], abs=1e-4)
+    s = second.summary
+    assert s["episodes"] == 8 + 4
+    # The memory starts empty again: updates wait for 32 transitions.
+    assert s["gradient_steps"] == first.summary["gradient_steps"] + 4 * 30 - 32 + 1
+    assert s["wall_time_s"] >= first.summary["wall_time_s"]
+    assert s["init_from"] == first.summary
+    assert s["best_eval_mean_reward"] >= first.summary["best_eval_mean_reward"]
+    again = evaluate(second.net, MAP, 2, 8, cont.eval_seed, batteries=False, view="shared", mission_steps=30)
+    assert again["r_mean"] == pytest.approx(s["best_eval_mean_reward"], abs=1e-4)
+    # A checkpoint of another shape, or of another fleet, is refused by name.
+    with pytest.raises(ValueError, match="does not fit a ddql field net for 3 boats"):
+        train(dataclasses.replace(cont, agents=3, run_dir=str(tmp_path / "c")))
+    with pytest.raises(ValueError, match="does not fit a ddql field net"):
+        train(dataclasses.replace(cont, filters=8, run_dir=str(tmp_path / "d")))
+    with pytest.raises(FileNotFoundError, match="no such checkpoint"):
+        train(dataclasses.replace(cont, init_from=str(tmp_path / "none.pt"), run_dir=str(tmp_path / "e")))
+
+
+def _planner_episodes(seed: int, episodes: int, samples: int, fresh: bool) -> list[float]:
+    """R of the planner's episodes in a one-environment BatchEnv; ``fresh``:
+    restarted once first, as the trainer does (its episodes start at k = 1)."""
+    env = _env.BatchEnv(MAP, 2, 1, seed)
+    if fresh:
+        env.reset()
+    totals = []
+    while len(totals) < episodes:
+        _, _, _, finished = env.step(env.plan(samples))
+        totals += [f[1] for f in finished]
+    return totals
+
+
+def test_demonstration_episodes_are_the_rollout_planners_episodes(tmp_path):
+    # The binding's planner is firmware_sim's rollout baseline, move for move.
+    baseline = _env.evaluate_baseline(MAP, 2, "rollout:2", episodes=2, seed=5)
+    ours = _planner_episodes(5, 2, 2, fresh=False)
+    assert np.mean(ours) == pytest.approx(baseline["r_mean"], abs=1e-3)
+    assert max(ours) == pytest.approx(baseline["r_max"], abs=1e-3)
+    # demo_fraction 1: every training episode is the planner's.
+    cfg = tiny(tmp_path, trunk="field", filters=4, conv_layers=2, episodes=3, demo_fraction=1.0, demo_samples=2,
+               eval_every=100)
+    train(cfg)
+    rows = list(csv.DictReader(open(Path(cfg.run_dir) / "episodes.csv")))
+    assert [r["demo"] for r in rows] == ["1"] * 3
+    assert [float(r["reward"]) for r in rows] == pytest.approx(_planner_episodes(cfg.seed, 3, 2, fresh=True),
+                                                               abs=1e-3)
+    # Half: some of each, drawn from the run's seed.
+    mixed = tiny(tmp_path / "m", episodes=8, demo_fraction=0.5, demo_samples=1, eval_every=100)
+    train(mixed)
+    flags = [r["demo"] for r in csv.DictReader(open(Path(mixed.run_dir) / "episodes.csv"))]
+    assert "0" in flags and "1" in flags
+    with pytest.raises(ValueError, match="demo fraction 1.5"):
+        train(tiny(tmp_path / "x", demo_fraction=1.5))
+    with pytest.raises(ValueError, match="samples must be at least 1"):
+        _env.BatchEnv(MAP, 2, 1, 0).plan(0)
 
 
 def _painted(images: torch.Tensor, cells: list[tuple[int, int]]) -> torch.Tensor:

@@ -41,6 +41,10 @@ class TrainConfig:
     seed: int = 0
     batteries: bool = False
     lr: float = 1e-4
+    #: "constant" (the paper), or "linear" / "cosine" from ``lr`` at the
+    #: first episode down to ``lr_final`` at the last.
+    lr_schedule: str = "constant"
+    lr_final: float = 1e-5
     gamma: float = 0.95
     batch_size: int = 32
     memory: int = 10_000
@@ -55,6 +59,13 @@ class TrainConfig:
     grad_steps_per_env_step: float = 1.0
     #: Steps of reward summed before bootstrapping (Algorithm 1: one).
     n_step: int = 1
+    #: Fraction of training episodes played by the rollout planner
+    #: (``firmware_sim``'s ``rollout`` baseline) instead of epsilon-greedy on
+    #: the net: demonstrations in the same replay memory, learnt from by
+    #: the same double-DQN target (the paper: none). Drawn per episode.
+    demo_fraction: float = 0.0
+    #: Rollouts per candidate move of the planner in those episodes.
+    demo_samples: int = 32
     #: Environments stepped together (the paper: one).
     envs: int = 1
     #: Transitions collected before the first gradient step.
@@ -76,6 +87,11 @@ class TrainConfig:
     eval_seed: int = 1
     #: Stop early once this wall time (s) is spent (0: no limit).
     max_seconds: float = 0.0
+    #: Start from this checkpoint (a run's ``best.pt``) instead of a fresh
+    #: net; same algorithm, agents and trunk. The summary then counts the
+    #: episodes and wall time of the run that wrote it (its ``summary.json``
+    #: beside the checkpoint) as well.
+    init_from: str = ""
     run_dir: str = "runs/run"
     progress: bool = True
 
@@ -94,6 +110,46 @@ def _epsilon(cfg: TrainConfig, episode: int) -> float:
     span = max(1.0, cfg.epsilon_fraction * cfg.episodes)
     frac = min(1.0, episode / span)
     return cfg.epsilon_start + (cfg.epsilon_end - cfg.epsilon_start) * frac
+
+
+def _learning_rate(cfg: TrainConfig, episode: int) -> float:
+    frac = min(1.0, episode / max(1, cfg.episodes))
+    if cfg.lr_schedule == "constant":
+        return cfg.lr
+    if cfg.lr_schedule == "linear":
+        return cfg.lr + (cfg.lr_final - cfg.lr) * frac
+    if cfg.lr_schedule == "cosine":
+        return cfg.lr_final + 0.5 * (cfg.lr - cfg.lr_final) * (1.0 + np.cos(np.pi * frac))
+    raise ValueError(f"lr schedule {cfg.lr_schedule!r}: expected 'constant', 'linear' or 'cosine'")
+
+
+def _initial_state(cfg: TrainConfig, net: torch.nn.Module) -> dict | None:
+    """Loads ``cfg.init_from`` into ``net``; returns the summary of the run
+    that wrote it (None without ``init_from``)."""
+    if not cfg.init_from:
+        return None
+    path = Path(cfg.init_from)
+    try:
+        state = torch.load(path, weights_only=True)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"init from {path}: no such checkpoint") from None
+    except Exception as err:  # torch raises several types for a bad file
+        raise ValueError(f"init from {path}: not a checkpoint ({err})") from None
+    try:
+        net.load_state_dict(state)
+    except RuntimeError as err:
+        first = str(err).strip().splitlines()[0]
+        raise ValueError(f"init from {path}: does not fit a {cfg.algorithm} {cfg.trunk} net for "
+                         f"{cfg.agents} boats ({first})") from None
+    prior = path.with_name("summary.json")
+    if not prior.exists():
+        raise FileNotFoundError(f"init from {path}: no summary.json beside it (its training would go uncounted)")
+    summary = json.loads(prior.read_text())
+    for key in ("algorithm", "agents", "batteries"):
+        if summary.get(key) != getattr(cfg, key):
+            raise ValueError(f"init from {path}: trained with {key} = {summary.get(key)!r}, "
+                             f"this run has {getattr(cfg, key)!r}")
+    return summary
 
 
 def _seed_everything(seed: int) -> np.random.Generator:
@@ -147,6 +203,8 @@ def train(cfg: TrainConfig) -> TrainResult:
     env = _env.BatchEnv(cfg.map_dir, cfg.agents, cfg.envs, cfg.seed, batteries=cfg.batteries, view=cfg.view,
                         failure_probability=cfg.failure_probability, mission_steps=cfg.mission_steps)
     net = make_net(cfg, env.image_shape)
+    _learning_rate(cfg, 0)  # rejects an unknown schedule before any work
+    prior = _initial_state(cfg, net)
     target = copy.deepcopy(net)
     try:
         optimiser = torch.optim.Adam(net.parameters(), lr=cfg.lr, fused=True)
@@ -158,6 +216,16 @@ def train(cfg: TrainConfig) -> TrainResult:
     if cfg.grad_steps_per_env_step <= 0:
         raise ValueError(f"grad steps per env step {cfg.grad_steps_per_env_step}: expected > 0")
     owed = 0.0  # gradient steps earned and not yet taken
+    if not 0.0 <= cfg.demo_fraction <= 1.0:
+        raise ValueError(f"demo fraction {cfg.demo_fraction}: expected 0..1")
+    if cfg.demo_fraction > 0 and cfg.demo_samples < 1:
+        raise ValueError(f"demo samples {cfg.demo_samples}: expected at least 1")
+
+    def draw_demo() -> bool:
+        # No draw at all without demonstrations: the paper's runs keep their stream.
+        return cfg.demo_fraction > 0 and rng.random() < cfg.demo_fraction
+
+    demo = np.array([draw_demo() for _ in range(cfg.envs)], dtype=bool)
 
     start = time.monotonic()
     episode = 0
@@ -167,12 +235,29 @@ def train(cfg: TrainConfig) -> TrainResult:
     grad_steps = 0
     episodes_file = open(run / "episodes.csv", "w", newline="")
     ep_csv = csv.writer(episodes_file)
-    ep_csv.writerow(["episode", "reward", "mu", "collisions", "illegal", "epsilon", "wall_s"])
+    ep_csv.writerow(["episode", "reward", "mu", "collisions", "illegal", "epsilon", "wall_s", "demo"])
+
+    def periodic_eval() -> None:
+        nonlocal best_eval, best_state
+        row = evaluate(net, cfg.map_dir, cfg.agents, cfg.eval_episodes, cfg.eval_seed,
+                       batteries=cfg.batteries, view=cfg.view, mission_steps=cfg.mission_steps)
+        row.update(episode=episode, wall_s=time.monotonic() - start)
+        evals.append(row)
+        print(json.dumps({k: round(v, 3) if isinstance(v, float) else v for k, v in row.items()}), flush=True)
+        if row["r_mean"] > best_eval:
+            best_eval = row["r_mean"]
+            best_state = copy.deepcopy(net.state_dict())
+
+    if prior:
+        periodic_eval()  # the net it starts from is a candidate too: never export worse
     bar = tqdm(total=cfg.episodes, desc=f"{cfg.algorithm} N={cfg.agents}", disable=None if cfg.progress else True, unit="ep")
     recent = []
     try:
         while episode < cfg.episodes:
             eps = _epsilon(cfg, episode)
+            lr = _learning_rate(cfg, episode)
+            for group in optimiser.param_groups:
+                group["lr"] = lr
             with torch.no_grad():
                 q = net(torch.from_numpy(obs)).numpy()
             # Act as the boats do: Q-values through the conflict rule; where
@@ -182,6 +267,10 @@ def train(cfg: TrainConfig) -> TrainResult:
             greedy = np.where(greedy == ACTIONS, q.argmax(axis=2), greedy)
             explore = rng.random(greedy.shape) < eps
             actions = np.where(explore, rng.integers(0, ACTIONS, size=greedy.shape), greedy).astype(np.int64)
+            if demo.any():
+                planned = env.plan(cfg.demo_samples)
+                planned = np.where(planned == ACTIONS, q.argmax(axis=2), planned)
+                actions = np.where(demo[:, None], planned, actions).astype(np.int64)
             next_obs, rewards, dones, finished = env.step(actions)
             nstep.add(obs, actions, rewards, next_obs, dones)
             obs = next_obs
@@ -191,27 +280,21 @@ def train(cfg: TrainConfig) -> TrainResult:
                     owed -= 1.0
                     _gradient_step(net, target, optimiser, replay, cfg)
                     grad_steps += 1
-            for (_, reward, mu, collisions, illegal) in finished:
+            for (k, reward, mu, collisions, illegal) in finished:
                 episode += 1
-                recent.append(reward)
+                if not demo[k]:
+                    recent.append(reward)  # the learner's own episodes
                 ep_csv.writerow([episode, f"{reward:.4f}", f"{mu:.4f}", collisions, illegal, f"{eps:.4f}",
-                                 f"{time.monotonic() - start:.2f}"])
+                                 f"{time.monotonic() - start:.2f}", int(demo[k])])
+                demo[k] = draw_demo()
                 bar.update(1)
                 if episode % cfg.target_sync_episodes == 0:
                     target.load_state_dict(net.state_dict())
                 if episode % cfg.eval_every == 0 or episode == cfg.episodes:
-                    row = evaluate(net, cfg.map_dir, cfg.agents, cfg.eval_episodes, cfg.eval_seed,
-                                   batteries=cfg.batteries, view=cfg.view, mission_steps=cfg.mission_steps)
-                    row.update(episode=episode, wall_s=time.monotonic() - start)
-                    evals.append(row)
                     episodes_file.flush()
-                    print(json.dumps({k: round(v, 3) if isinstance(v, float) else v for k, v in row.items()}),
-                          flush=True)
-                    if row["r_mean"] > best_eval:
-                        best_eval = row["r_mean"]
-                        best_state = copy.deepcopy(net.state_dict())
-                    bar.set_postfix(eval=f"{row['r_mean']:.2f}", best=f"{best_eval:.2f}",
-                                    train=f"{np.mean(recent[-100:]):.2f}")
+                    periodic_eval()
+                    bar.set_postfix(eval=f"{evals[-1]['r_mean']:.2f}", best=f"{best_eval:.2f}",
+                                    train=f"{np.mean(recent[-100:]) if recent else float('nan'):.2f}")
                 if episode >= cfg.episodes:
                     break
             if cfg.max_seconds and time.monotonic() - start > cfg.max_seconds:
@@ -230,18 +313,22 @@ def train(cfg: TrainConfig) -> TrainResult:
     summary = {
         "algorithm": cfg.algorithm,
         "agents": cfg.agents,
-        "episodes": episode,
+        "episodes": episode + (prior["episodes"] if prior else 0),
         "seed": cfg.seed,
         "batteries": cfg.batteries,
-        "wall_time_s": round(wall, 1),
-        "gradient_steps": grad_steps,
+        "wall_time_s": round(wall + (prior["wall_time_s"] if prior else 0.0), 1),
+        "gradient_steps": grad_steps + (prior["gradient_steps"] if prior else 0),
         "final_mean_reward": round(float(np.mean(recent[-100:])) if recent else 0.0, 4),
         "best_eval_mean_reward": round(best_eval, 4),
-        "best_eval_episode": next((e["episode"] for e in evals if e["r_mean"] == best_eval), None),
+        "best_eval_episode": next((e["episode"] + (prior["episodes"] if prior else 0)
+                                   for e in evals if e["r_mean"] == best_eval), None),
         "eval_seed": cfg.eval_seed,
         "hyperparameters": {k: v for k, v in dataclasses.asdict(cfg).items()
                             if k not in ("map_dir", "run_dir", "progress")},
     }
+    if prior:
+        # The stage this run continued, as it was recorded (nested stages too).
+        summary["init_from"] = prior
     (run / "summary.json").write_text(json.dumps(summary, indent=2))
     plot_learning_curve(run)
     return TrainResult(net=net, summary=summary)
@@ -256,6 +343,8 @@ def plot_learning_curve(run: Path) -> None:
     import matplotlib.pyplot as plt
 
     rows = list(csv.DictReader(open(run / "episodes.csv")))
+    demos = [r for r in rows if r.get("demo") == "1"]
+    rows = [r for r in rows if r.get("demo") != "1"]
     if not rows:
         return
     ep = np.array([int(r["episode"]) for r in rows])
@@ -264,6 +353,9 @@ def plot_learning_curve(run: Path) -> None:
     smooth = np.convolve(reward, np.ones(k) / k, mode="valid")
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(ep, reward, color="0.8", lw=0.5, label="episode reward (training, epsilon-greedy)")
+    if demos:
+        ax.plot([int(r["episode"]) for r in demos], [float(r["reward"]) for r in demos], ".", color="C2", ms=2,
+                alpha=0.5, label="planner demonstration episodes")
     ax.plot(ep[k - 1:], smooth, color="C0", label=f"{k}-episode mean")
     evals = list(csv.DictReader(open(run / "eval.csv"))) if (run / "eval.csv").exists() else []
     if evals:
