@@ -16,10 +16,13 @@ RUNS="${RUNS:-runs}"
 # epsilon over 40 %, target copy every 100 episodes) to fit this project's
 # CPU budget; docs/RESULTS.md says why and what it cost.
 FIELD="--trunk field --filters 32 --conv-layers 4 --target-sync-episodes 10"
+# Session 5: a shorter horizon and half the episodes played by the rollout
+# planner (demonstrations in the replay memory; docs/RESULTS.md).
+DEMO="--gamma 0.8 --demo-fraction 0.5"
 declare -A ARGS=(
     [ddql_n3]="--agents 3 --algorithm ddql --episodes 2500 $FIELD"
     [ddql_n1]="--agents 1 --algorithm ddql --episodes 1500 $FIELD"
-    [ddql_n2]="--agents 2 --algorithm ddql --episodes 1500 $FIELD"
+    [ddql_n2]="--agents 2 --algorithm ddql --episodes 2000 $FIELD $DEMO --demo-samples 128"
     [ddql_n4]="--agents 4 --algorithm ddql --episodes 1500 $FIELD"
     [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1500 $FIELD"
     [dueling_n3]="--agents 3 --algorithm dueling --episodes 1500 $FIELD"
