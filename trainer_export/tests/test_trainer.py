@@ -100,9 +100,12 @@ def test_training_is_deterministic_for_a_seed(tmp_path):
     c = train(tiny(tmp_path / "c", seed=4)).net.state_dict()
     assert all(torch.equal(a[k], b[k]) for k in a)
     assert not all(torch.equal(a[k], c[k]) for k in a)
-    rows_a = (tmp_path / "a" / "run" / "episodes.csv").read_text().splitlines()
-    rows_b = (tmp_path / "b" / "run" / "episodes.csv").read_text().splitlines()
-    assert [r.rsplit(",", 1)[0] for r in rows_a] == [r.rsplit(",", 1)[0] for r in rows_b]
+    # The episode logs are equal but for the wall time.
+    def log(run: str) -> list[dict]:
+        rows = list(csv.DictReader(open(tmp_path / run / "run" / "episodes.csv")))
+        return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+
+    assert log("a") == log("b") and len(log("a")) == 8
 
 
 @pytest.mark.parametrize("algorithm,trunk", [("ddql", "dense"), ("dueling", "dense"), ("idql", "dense"),
