@@ -263,9 +263,7 @@ impl BatchEnv {
             }
             let marks = env.marks();
             onboard::baseline::deconflict(env.map(), &marks[..n], &rows[..n], &mut moves[..n]);
-            for (slot, m) in out[k * n..(k + 1) * n].iter_mut().zip(&moves) {
-                *slot = i64::from(m.code());
-            }
+            write_codes(&moves[..n], &mut out[k * n..(k + 1) * n]);
         }
         Ok(())
     }
@@ -286,11 +284,16 @@ impl BatchEnv {
         for (k, env) in self.envs.iter().enumerate() {
             planner.reset(env, self.episode_seeds[k]);
             planner.act(env, &mut moves[..n]);
-            for (slot, m) in out[k * n..(k + 1) * n].iter_mut().zip(&moves) {
-                *slot = i64::from(m.code());
-            }
+            write_codes(&moves[..n], &mut out[k * n..(k + 1) * n]);
         }
         Ok(())
+    }
+}
+
+/// One environment's moves as move codes.
+fn write_codes(moves: &[Move], out: &mut [i64]) {
+    for (slot, m) in out.iter_mut().zip(moves) {
+        *slot = i64::from(m.code());
     }
 }
 

@@ -138,6 +138,7 @@ impl RolloutPolicy {
 
     /// The mean total reward of `env` after `first`, played greedily to its end.
     fn value(&mut self, env: &Env, first: &[Move]) -> f32 {
+        self.moves.resize(first.len(), Move::Stay);
         let mut sum = 0.0;
         for k in 0..self.samples {
             let mut sim = env.clone();
@@ -146,16 +147,8 @@ impl RolloutPolicy {
                 k,
             ));
             let mut total: f32 = sim.step(first).map_or(0.0, |o| o.rewards.iter().sum());
-            self.moves.resize(first.len(), Move::Stay);
             while !sim.done() {
-                let marks = sim.marks();
-                greedy_moves(
-                    sim.map(),
-                    sim.visits(),
-                    sim.t(),
-                    &marks[..first.len()],
-                    &mut self.moves,
-                );
+                GreedyPolicy.act(&sim, &mut self.moves);
                 total += sim
                     .step(&self.moves)
                     .map_or(0.0, |o| o.rewards.iter().sum());
@@ -177,8 +170,7 @@ impl SimPolicy for RolloutPolicy {
     }
 
     fn act(&mut self, env: &Env, out: &mut [Move]) {
-        let marks = env.marks();
-        greedy_moves(env.map(), env.visits(), env.t(), &marks[..out.len()], out);
+        GreedyPolicy.act(env, out);
         let mut plan = std::mem::take(&mut self.plan);
         plan.clear();
         plan.extend_from_slice(out);

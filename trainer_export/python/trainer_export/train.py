@@ -310,18 +310,20 @@ def train(cfg: TrainConfig) -> TrainResult:
             w.writerows(evals)
     net.load_state_dict(best_state)
     torch.save(best_state, run / "best.pt")
+    # A continued run counts the training of the stage it started from.
+    before = prior or {"episodes": 0, "wall_time_s": 0.0, "gradient_steps": 0}
     summary = {
         "algorithm": cfg.algorithm,
         "agents": cfg.agents,
-        "episodes": episode + (prior["episodes"] if prior else 0),
+        "episodes": episode + before["episodes"],
         "seed": cfg.seed,
         "batteries": cfg.batteries,
-        "wall_time_s": round(wall + (prior["wall_time_s"] if prior else 0.0), 1),
-        "gradient_steps": grad_steps + (prior["gradient_steps"] if prior else 0),
+        "wall_time_s": round(wall + before["wall_time_s"], 1),
+        "gradient_steps": grad_steps + before["gradient_steps"],
         "final_mean_reward": round(float(np.mean(recent[-100:])) if recent else 0.0, 4),
         "best_eval_mean_reward": round(best_eval, 4),
-        "best_eval_episode": next((e["episode"] + (prior["episodes"] if prior else 0)
-                                   for e in evals if e["r_mean"] == best_eval), None),
+        "best_eval_episode": next((e["episode"] + before["episodes"] for e in evals if e["r_mean"] == best_eval),
+                                  None),
         "eval_seed": cfg.eval_seed,
         "hyperparameters": {k: v for k, v in dataclasses.asdict(cfg).items()
                             if k not in ("map_dir", "run_dir", "progress")},
