@@ -303,6 +303,26 @@ def test_field_head_reads_each_boats_q_maps_at_its_own_cell():
     assert torch.equal(net(x)[:, 2], torch.zeros(2, ACTIONS))
 
 
+def test_field_mask_is_its_defining_formula_on_any_image():
+    # The graph computes the mask as 1x1 convolutions and the read-out as a
+    # matrix product (cheaper in tract); it must stay the function
+    # relu(1 - 4 sum_c |x_c - colour_ic|) read out as sum_hw maps * mask,
+    # also on images that are no observation (the golden file's random ones).
+    torch.manual_seed(1)
+    colours = _env.contract()["agent_colours"]
+    net = FieldQNet(3, 14, 10, 3, colours, filters=8, layers=2)
+    x = torch.rand(5, 3, 14, 10) * 1.4 - 0.2
+    x[:, :, 2, 2] = torch.tensor(colours[0]) + 0.05  # a partly lit mask
+    maps = net.field(x)[0].view(5, 3, ACTIONS, 14, 10)
+    distance = (x.unsqueeze(1) - torch.tensor(colours[:3]).view(1, 3, 3, 1, 1)).abs().sum(dim=2)
+    mask = torch.relu(1.0 - 4.0 * distance)
+    assert mask[:, 0, 2, 2].min() > 0.3 and mask[:, 0, 2, 2].max() < 1.0
+    expected = (maps * mask.unsqueeze(2)).sum(dim=(3, 4))
+    assert torch.allclose(net(x), expected, atol=1e-5)
+    # The mask's operands are derived, not saved: a checkpoint holds what it held before.
+    assert not any(k.startswith("mask_") for k in net.state_dict())
+
+
 def test_dueling_field_q_is_value_plus_mean_free_advantage():
     net = FieldQNet(3, 14, 10, 2, _env.contract()["agent_colours"], filters=8, layers=2, dueling=True)
     x = _painted(torch.rand(4, 1, 14, 10).expand(-1, 3, -1, -1), [(5, 5), (6, 2)])

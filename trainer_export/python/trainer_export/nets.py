@@ -139,15 +139,30 @@ class FieldQNet(nn.Module):
         self.field = _ConvField(channels, filters, layers, agents * ACTIONS)
         self.value = nn.Linear(filters, 1) if dueling else None
         self.register_buffer("colours", torch.tensor(colours[:agents], dtype=torch.float32).view(1, agents, 3, 1, 1))
+        # The boat mask as two 1x1 convolutions (derived from ``colours``,
+        # not saved): channel c minus boat i's colour, then -4 x the sum of
+        # each boat's three absolute differences plus 1. The same function as
+        # the broadcast form relu(1 - 4 sum_c |x_c - colour_ic|); as
+        # convolutions and a matrix product, tract runs the mask and the
+        # read-out in ~13 us instead of ~31 (docs/BENCHMARKS.md).
+        select = torch.eye(3).repeat(agents, 1).view(3 * agents, 3, 1, 1)
+        group = torch.zeros(agents, 3 * agents, 1, 1)
+        for i in range(agents):
+            group[i, 3 * i:3 * i + 3] = -4.0
+        self.register_buffer("mask_select", select, persistent=False)
+        self.register_buffer("mask_offset", -self.colours.reshape(3 * agents), persistent=False)
+        self.register_buffer("mask_group", group, persistent=False)
+        self.register_buffer("mask_one", torch.ones(agents), persistent=False)
 
     def forward(self, state: torch.Tensor) -> torch.Tensor:
         maps, pooled = self.field(state)
-        maps = maps.view(-1, self.agents, ACTIONS, self.rows, self.cols)
+        cells = self.rows * self.cols
+        maps = maps.view(-1, self.agents, ACTIONS, cells)
         # 1 exactly on boat i's cell, 0 elsewhere: the nearest other colour
         # (boat, land, dead boat, any water gray) is >= 0.5 away in L1.
-        distance = (state.unsqueeze(1) - self.colours).abs().sum(dim=2)  # [B, agents, H, W]
-        mask = torch.relu(1.0 - 4.0 * distance).unsqueeze(2)  # [B, agents, 1, H, W]
-        q = (maps * mask).sum(dim=(3, 4))  # [B, agents, 8]
+        difference = nn.functional.conv2d(state, self.mask_select, self.mask_offset)  # [B, 3 agents, H, W]
+        mask = torch.relu(nn.functional.conv2d(difference.abs(), self.mask_group, self.mask_one))  # [B, agents, H, W]
+        q = torch.matmul(maps, mask.view(-1, self.agents, cells, 1)).view(-1, self.agents, ACTIONS)
         if self.dueling:
             q = self.value(pooled).view(-1, 1, 1) + q - q.mean(dim=2, keepdim=True)
         return q
