@@ -2,7 +2,10 @@
 # Trains and exports the shipped policies (models/) exactly as recorded in
 # docs/RESULTS.md. Run from the repository root with the trainer's venv
 # active (see trainer_export/README.md). One run at a time: on a 2-core
-# machine two runs in parallel are each 2.5x slower.
+# machine two runs in parallel are each 2.5x slower. The recipes are the
+# recorded ones; a rerun is not bit-identical to the shipped runs made
+# before session 6, whose field graph computed the boat mask with other
+# rounding (the same function; docs/BENCHMARKS.md, decision latency).
 #
 #   scripts/train_models.sh [NAME...]     default: all
 set -euo pipefail
@@ -23,7 +26,7 @@ declare -A ARGS=(
     [ddql_n3]="--agents 3 --algorithm ddql --episodes 2500 $FIELD"
     [ddql_n1]="--agents 1 --algorithm ddql --episodes 1500 $FIELD"
     [ddql_n2]="--agents 2 --algorithm ddql --episodes 2000 $FIELD $DEMO --demo-samples 128"
-    [ddql_n4]="--agents 4 --algorithm ddql --episodes 1500 $FIELD"
+    [ddql_n4]="--agents 4 --algorithm ddql --episodes 3000 $FIELD --gamma 0.8"
     [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1500 $FIELD"
     [dueling_n3]="--agents 3 --algorithm dueling --episodes 1500 $FIELD"
     [dueling_n1]="--agents 1 --algorithm dueling --episodes 1500 $FIELD"
