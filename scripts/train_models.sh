@@ -23,7 +23,7 @@ FIELD="--trunk field --filters 32 --conv-layers 4 --target-sync-episodes 10"
 # planner (demonstrations in the replay memory; docs/RESULTS.md).
 DEMO="--gamma 0.8 --demo-fraction 0.5"
 declare -A ARGS=(
-    [ddql_n3]="--agents 3 --algorithm ddql --episodes 2500 $FIELD"
+    [ddql_n3]="--agents 3 --algorithm ddql --episodes 3000 $FIELD --gamma 0.8"
     [ddql_n1]="--agents 1 --algorithm ddql --episodes 1500 $FIELD"
     [ddql_n2]="--agents 2 --algorithm ddql --episodes 2000 $FIELD $DEMO --demo-samples 128"
     [ddql_n4]="--agents 4 --algorithm ddql --episodes 3000 $FIELD --gamma 0.8"
