@@ -9,7 +9,8 @@
 //! 1. at the start, reads its position and charge;
 //! 2. in its own slots (by id, so the fleet never collides with itself on
 //!    air), sends its Report (or its Farewell, when the battery is empty),
-//!    and a Hello at boot and every [`HELLO_EVERY`] steps;
+//!    and a Hello at boot, every [`HELLO_EVERY`] steps, and at once when
+//!    a peer's frames cannot be placed or a peer asks (docs/fleet.md);
 //! 3. at the deadline — never waiting on the radio — builds the situation
 //!    from its [`FleetView`], lets its [`Pilot`] decide every boat's move
 //!    (the shared network's heads and the one conflict rule, avoiding cells
@@ -312,6 +313,8 @@ struct Own {
     dead_at: Option<u32>,
     fallback: bool,
     hello_sent: bool,
+    /// The step of our last Hello on air.
+    last_hello: Option<u32>,
 }
 
 /// One boat's agent: its view of the fleet, its pilot, its radio state.
@@ -424,6 +427,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                 dead_at: None,
                 fallback: false,
                 hello_sent: false,
+                last_hello: None,
             },
             step: 0,
             boot_step: 0,
@@ -558,6 +562,13 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
             Ok(f) => f,
             Err(e) => {
                 self.stats.rejected.count(e);
+                if e == WireError::DecodeNoSequenceContext {
+                    // A fleet boat in range that we never heard a long
+                    // frame of (out of range while it sent them): it
+                    // cannot place ours either, most likely. Our Hello
+                    // gives it our context and, off schedule, asks for its own.
+                    self.ask_for_context();
+                }
                 return;
             }
         };
@@ -592,6 +603,10 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                     // A peer (re)joined: answer with our Hello at our next
                     // slot, so it can rebuild our short sequence numbers.
                     self.own.hello_sent = false;
+                } else if !self.step.is_multiple_of(HELLO_EVERY) {
+                    // A known peer's Hello off schedule: it cannot place
+                    // our frames (it asks for our context).
+                    self.ask_for_context();
                 }
                 self.peer_epochs[boat] = Some(h.boot_epoch);
             }
@@ -641,6 +656,18 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
         }
     }
 
+    /// Sends our Hello at our next slot, unless one went out this step or
+    /// the last (a request answered by a request stops there).
+    fn ask_for_context(&mut self) {
+        if self
+            .own
+            .last_hello
+            .is_none_or(|h| self.step.saturating_sub(h) > 1)
+        {
+            self.own.hello_sent = false;
+        }
+    }
+
     fn send(&mut self, now_ms: u64, radio: &mut impl Radio, message: &Message, long: bool) {
         let mut buf = [0u8; MAX_FRAME_LEN];
         match self.tx.seal_as(message, long, &mut buf) {
@@ -680,6 +707,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
             });
             self.send(now_ms, radio, &hello, true);
             self.own.hello_sent = true;
+            self.own.last_hello = Some(k);
         }
         let message = match self.own.dead_at {
             Some(d) if d == k => Message::Farewell(Farewell {

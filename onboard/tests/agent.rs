@@ -1,6 +1,8 @@
 //! The sans-IO agent on its own: a Hello from a boat on another model is
 //! reported and that boat is not merged; an agent never decides on a
-//! fleet it was not configured for.
+//! fleet it was not configured for; two boats that first meet after the
+//! boot's long frames (out of range until then) place each other within
+//! two steps, not at the next scheduled Hello.
 
 use std::sync::Arc;
 
@@ -14,10 +16,12 @@ use onboard::pilot::{FallbackKind, Pilot};
 use onboard::protocol::{Cell, FleetKey, MAX_FRAME_LEN};
 use onboard::world::Map;
 
-/// Every frame sent is heard by the other agent at once.
+/// Every frame sent is heard by the other agent at once, except that
+/// frames to boat `i` sent before `open_from[i]` ms are lost.
 #[derive(Default)]
 struct Air {
     to: [Vec<Vec<u8>>; 2],
+    open_from: [u64; 2],
 }
 
 struct End<'a> {
@@ -26,8 +30,11 @@ struct End<'a> {
 }
 
 impl Radio for End<'_> {
-    fn transmit(&mut self, _now: u64, frame: &[u8]) {
-        self.air.to[1 - self.me].push(frame.to_vec());
+    fn transmit(&mut self, now: u64, frame: &[u8]) {
+        let to = 1 - self.me;
+        if now >= self.air.open_from[to] {
+            self.air.to[to].push(frame.to_vec());
+        }
     }
     fn receive(&mut self, _now: u64, buf: &mut [u8; MAX_FRAME_LEN]) -> Option<usize> {
         let inbox = &mut self.air.to[self.me];
@@ -87,12 +94,9 @@ fn agent(me: u8, model: [u8; 4], map: &Arc<Map>) -> TestAgent {
     Agent::new(config(me, model, map), map.clone(), pilot, scratch, 5).unwrap()
 }
 
-#[test]
-fn a_peer_on_another_model_is_reported_and_not_merged() {
-    let map = map14();
-    let mut a = agent(0, [1, 2, 3, 4], &map);
-    let mut b = agent(1, [9, 9, 9, 9], &map);
-    let mut air = Air::default();
+/// Polls both agents in time order until both are done or the clock
+/// reaches `until` ms.
+fn run(a: &mut TestAgent, b: &mut TestAgent, air: &mut Air, map: &Map, until: u64) {
     let mut boats = [
         Boat {
             cell: map.deploy_cells()[0],
@@ -104,11 +108,14 @@ fn a_peer_on_another_model_is_reported_and_not_merged() {
     let (mut next_a, mut next_b) = (Some(0), Some(0));
     while next_a.is_some() || next_b.is_some() {
         let now = next_a.unwrap_or(u64::MAX).min(next_b.unwrap_or(u64::MAX));
+        if now >= until {
+            return;
+        }
         if next_a == Some(now) {
             next_a = a.poll(
                 now,
                 &mut End {
-                    air: &mut air,
+                    air: &mut *air,
                     me: 0,
                 },
                 &mut boats[0],
@@ -118,13 +125,21 @@ fn a_peer_on_another_model_is_reported_and_not_merged() {
             next_b = b.poll(
                 now,
                 &mut End {
-                    air: &mut air,
+                    air: &mut *air,
                     me: 1,
                 },
                 &mut boats[1],
             );
         }
     }
+}
+
+#[test]
+fn a_peer_on_another_model_is_reported_and_not_merged() {
+    let map = map14();
+    let mut a = agent(0, [1, 2, 3, 4], &map);
+    let mut b = agent(1, [9, 9, 9, 9], &map);
+    run(&mut a, &mut b, &mut Air::default(), &map, u64::MAX);
     let events: Vec<Event> = std::iter::from_fn(|| a.pop_event()).collect();
     assert!(
         events.contains(&Event::HelloMismatch {
@@ -162,4 +177,70 @@ fn an_agent_refuses_a_configuration_it_cannot_keep() {
     c.launch = [Cell::new(0, 0), Cell::new(1, 4)].into_iter().collect();
     let e = Agent::new(c, map.clone(), pilot(), vec![0.0; 420], 5).unwrap_err();
     assert_eq!(e, ConfigError::Launch);
+}
+
+/// Two boats of a 20-step mission whose frames to each other are lost
+/// until step `to_a` (to boat 0) and `to_b` (to boat 1): past the 10 steps
+/// of long frames after boot, so they first hear short frames they cannot
+/// place. Returns both agents at the start of step `at`.
+fn first_contact(to_a: u32, to_b: u32, at: u32) -> (TestAgent, TestAgent) {
+    let map = map14();
+    let make = |me| {
+        let mut c = config(me, [1, 2, 3, 4], &map);
+        c.mission_steps = 20;
+        let pilot = Pilot::fallback_only(FallbackKind::Greedy);
+        let scratch = vec![0.0; pilot.scratch_len(&map)];
+        Agent::new(c, map.clone(), pilot, scratch, 20).unwrap()
+    };
+    let (mut a, mut b) = (make(0), make(1));
+    let step = Timing::lora_default().step_ms;
+    let mut air = Air {
+        open_from: [u64::from(to_a) * step, u64::from(to_b) * step],
+        ..Air::default()
+    };
+    run(&mut a, &mut b, &mut air, &map, u64::from(at) * step);
+    (a, b)
+}
+
+#[test]
+fn boats_that_meet_after_the_boot_frames_exchange_hellos_at_once() {
+    // Out of range of each other until step 12; the next scheduled Hello
+    // is at step 20. Each answers the first frame it cannot place with its
+    // Hello at its next slot (step 13), and places the other from then on.
+    // (Boat 1's first slot follows boat 0's: it answers within step 12.)
+    let (a, b) = first_contact(12, 12, 14);
+    for (me, agent) in [(0, &a), (1, &b)] {
+        let peer = 1 - me;
+        let known = agent.view().known(peer).map(|(s, _)| s);
+        assert!(
+            known >= Some(13),
+            "boat {me} knows boat {peer} at {known:?}"
+        );
+        // At most the frames of one step were unplaceable.
+        assert!(
+            agent.stats().rejected.no_context <= 4,
+            "boat {me}: {:?}",
+            agent.stats()
+        );
+    }
+    assert!(b.stats().rejected.no_context >= 1, "{:?}", b.stats());
+}
+
+#[test]
+fn a_boat_that_cannot_place_a_peer_asks_for_its_hello() {
+    // Boat 1 heard boat 0 from the start; boat 0 hears boat 1 only from
+    // step 12. Boat 1 has no reason to send a Hello, so boat 0's Hello off
+    // schedule (step 13) asks for it: boat 1 answers at step 14.
+    let (a, b) = first_contact(12, 0, 15);
+    let known = a.view().known(1).map(|(s, _)| s);
+    assert!(known >= Some(14), "boat 0 knows boat 1 at {known:?}");
+    assert_eq!(b.stats().rejected.no_context, 0, "{:?}", b.stats());
+    // And it stops there: up to step 19, boat 0 sent two Hellos more than
+    // with an open channel (its request, and its answer to boat 1's first
+    // Hello, as to any peer heard for the first time), boat 1 one.
+    let (a, b) = first_contact(12, 0, 19);
+    let (open_a, open_b) = first_contact(0, 0, 19);
+    assert_eq!(a.stats().frames_sent, open_a.stats().frames_sent + 2);
+    assert_eq!(b.stats().frames_sent, open_b.stats().frames_sent + 1);
+    assert!(a.view().known(1).map(|(s, _)| s) >= Some(18));
 }
