@@ -88,10 +88,12 @@ fn config(me: u8, model: [u8; 4], map: &Map) -> AgentConfig {
 
 type TestAgent = Agent<TractPolicy, Vec<f32>, Arc<Map>>;
 
-fn agent(me: u8, model: [u8; 4], map: &Arc<Map>) -> TestAgent {
+/// An agent on the greedy fallback; idleness saturates at the mission length.
+fn agent(config: AgentConfig, map: &Arc<Map>) -> TestAgent {
     let pilot = Pilot::fallback_only(FallbackKind::Greedy);
     let scratch = vec![0.0; pilot.scratch_len(map)];
-    Agent::new(config(me, model, map), map.clone(), pilot, scratch, 5).unwrap()
+    let max_idleness = config.mission_steps;
+    Agent::new(config, map.clone(), pilot, scratch, max_idleness).unwrap()
 }
 
 /// Polls both agents in time order until both are done or the clock
@@ -137,8 +139,8 @@ fn run(a: &mut TestAgent, b: &mut TestAgent, air: &mut Air, map: &Map, until: u6
 #[test]
 fn a_peer_on_another_model_is_reported_and_not_merged() {
     let map = map14();
-    let mut a = agent(0, [1, 2, 3, 4], &map);
-    let mut b = agent(1, [9, 9, 9, 9], &map);
+    let mut a = agent(config(0, [1, 2, 3, 4], &map), &map);
+    let mut b = agent(config(1, [9, 9, 9, 9], &map), &map);
     run(&mut a, &mut b, &mut Air::default(), &map, u64::MAX);
     let events: Vec<Event> = std::iter::from_fn(|| a.pop_event()).collect();
     assert!(
@@ -188,9 +190,7 @@ fn first_contact(to_a: u32, to_b: u32, at: u32) -> (TestAgent, TestAgent) {
     let make = |me| {
         let mut c = config(me, [1, 2, 3, 4], &map);
         c.mission_steps = 20;
-        let pilot = Pilot::fallback_only(FallbackKind::Greedy);
-        let scratch = vec![0.0; pilot.scratch_len(&map)];
-        Agent::new(c, map.clone(), pilot, scratch, 20).unwrap()
+        agent(c, &map)
     };
     let (mut a, mut b) = (make(0), make(1));
     let step = Timing::lora_default().step_ms;
