@@ -44,9 +44,6 @@ pub const SEQ_SEARCH_BLOCKS: u32 = 8;
 // Every message fits the smallest LoRa payload, even in long form.
 const _: () = assert!(LONG_HEADER_LEN + Message::MAX_SIZE + MIC_LEN <= MAX_FRAME_LEN);
 
-const LONG_FLAG: u8 = 0b0000_1000;
-const SENDER_MASK: u8 = 0b0000_0111;
-
 /// Whether a frame carries 8 or 32 bits of its sequence number.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SeqForm {
@@ -71,14 +68,6 @@ impl Header {
         (self.seq >> 16) as u16
     }
 
-    fn byte0(&self) -> u8 {
-        let long = match self.form {
-            SeqForm::Short => 0,
-            SeqForm::Long => LONG_FLAG,
-        };
-        (self.version << 4) | long | (self.sender & SENDER_MASK)
-    }
-
     /// Length of this header on air.
     pub const fn len(&self) -> usize {
         match self.form {
@@ -90,6 +79,156 @@ impl Header {
     /// Never true: a header always takes bytes on air (for clippy's sake).
     pub const fn is_empty(&self) -> bool {
         false
+    }
+}
+
+/// Where each field of the envelope lies in byte 0 (`VVVV L SSS`) and
+/// after it: the one place the bit layout is written.
+mod field {
+    pub const BYTE0: usize = 0;
+    pub const FLEET: usize = 1;
+    pub const SEQ: usize = 2;
+    pub const VERSION_SHIFT: u8 = 4;
+    pub const LONG_FLAG: u8 = 0b0000_1000;
+    pub const SENDER_MASK: u8 = 0b0000_0111;
+}
+
+/// A zero-copy view of a frame's bytes (smoltcp's `Packet` to
+/// [`Header`]'s `Repr`): reads and writes the envelope's fields in place.
+///
+/// [`FrameView::new_checked`] guarantees that every accessor is in bounds;
+/// a view made with [`FrameView::new_unchecked`] must be checked with
+/// [`FrameView::check_len`] before its accessors are used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FrameView<T: AsRef<[u8]>> {
+    buffer: T,
+}
+
+impl<T: AsRef<[u8]>> FrameView<T> {
+    /// A view of `buffer`, unchecked.
+    pub const fn new_unchecked(buffer: T) -> FrameView<T> {
+        FrameView { buffer }
+    }
+
+    /// A view of `buffer` after [`FrameView::check_len`].
+    pub fn new_checked(buffer: T) -> Result<FrameView<T>, Error> {
+        let view = FrameView::new_unchecked(buffer);
+        view.check_len()?;
+        Ok(view)
+    }
+
+    /// Whether the bytes hold a whole envelope: a header of the form byte
+    /// 0 names, at least one payload byte and the MIC, and no more than
+    /// [`MAX_FRAME_LEN`].
+    pub fn check_len(&self) -> Result<(), Error> {
+        let len = self.buffer.as_ref().len();
+        if len < SHORT_HEADER_LEN + 1 + MIC_LEN {
+            return Err(Error::DecodeTruncated);
+        }
+        if len > MAX_FRAME_LEN {
+            return Err(Error::DecodeTooLong);
+        }
+        if len < self.header_len() + 1 + MIC_LEN {
+            return Err(Error::DecodeTruncated);
+        }
+        Ok(())
+    }
+
+    pub fn into_inner(self) -> T {
+        self.buffer
+    }
+
+    fn byte0(&self) -> u8 {
+        self.buffer.as_ref()[field::BYTE0]
+    }
+
+    /// The protocol version (4 bits).
+    pub fn version(&self) -> u8 {
+        self.byte0() >> field::VERSION_SHIFT
+    }
+
+    pub fn form(&self) -> SeqForm {
+        if self.byte0() & field::LONG_FLAG != 0 {
+            SeqForm::Long
+        } else {
+            SeqForm::Short
+        }
+    }
+
+    /// The sender's boat id (3 bits).
+    pub fn sender(&self) -> u8 {
+        self.byte0() & field::SENDER_MASK
+    }
+
+    pub fn fleet(&self) -> u8 {
+        self.buffer.as_ref()[field::FLEET]
+    }
+
+    /// The header's length, by its form.
+    pub fn header_len(&self) -> usize {
+        match self.form() {
+            SeqForm::Short => SHORT_HEADER_LEN,
+            SeqForm::Long => LONG_HEADER_LEN,
+        }
+    }
+
+    /// The sequence bits on air: the low 8 (short form) or all 32 (long).
+    pub fn seq_bits(&self) -> u32 {
+        let b = self.buffer.as_ref();
+        match self.form() {
+            SeqForm::Short => u32::from(b[field::SEQ]),
+            SeqForm::Long => u32::from_be_bytes([
+                b[field::SEQ],
+                b[field::SEQ + 1],
+                b[field::SEQ + 2],
+                b[field::SEQ + 3],
+            ]),
+        }
+    }
+
+    /// The postcard payload, between the header and the MIC.
+    pub fn payload(&self) -> &[u8] {
+        let b = self.buffer.as_ref();
+        &b[self.header_len()..b.len() - MIC_LEN]
+    }
+
+    /// The truncated MIC, the last [`MIC_LEN`] bytes.
+    pub fn mic(&self) -> &[u8] {
+        let b = self.buffer.as_ref();
+        &b[b.len() - MIC_LEN..]
+    }
+
+    /// The header as a value, with `seq` the full sequence number (the
+    /// caller rebuilds it from [`FrameView::seq_bits`] for short frames).
+    pub fn header(&self, seq: u32) -> Header {
+        Header {
+            version: self.version(),
+            fleet: self.fleet(),
+            sender: self.sender(),
+            seq,
+            form: self.form(),
+        }
+    }
+}
+
+impl<T: AsRef<[u8]> + AsMut<[u8]>> FrameView<T> {
+    /// Writes `header` (byte 0, fleet, the sequence bits of its form) into
+    /// the first [`Header::len`] bytes. The buffer must hold them.
+    pub fn emit_header(&mut self, header: &Header) {
+        let long = match header.form {
+            SeqForm::Short => 0,
+            SeqForm::Long => field::LONG_FLAG,
+        };
+        let b = self.buffer.as_mut();
+        b[field::BYTE0] =
+            (header.version << field::VERSION_SHIFT) | long | (header.sender & field::SENDER_MASK);
+        b[field::FLEET] = header.fleet;
+        match header.form {
+            SeqForm::Short => b[field::SEQ] = header.seq as u8,
+            SeqForm::Long => {
+                b[field::SEQ..field::SEQ + 4].copy_from_slice(&header.seq.to_be_bytes())
+            }
+        }
     }
 }
 
@@ -121,12 +260,7 @@ pub fn seal(
     }
     let mut frame = [0u8; MAX_FRAME_LEN];
     let hlen = header.len();
-    frame[0] = header.byte0();
-    frame[1] = header.fleet;
-    match header.form {
-        SeqForm::Short => frame[2] = header.seq as u8,
-        SeqForm::Long => frame[2..6].copy_from_slice(&header.seq.to_be_bytes()),
-    }
+    FrameView::new_unchecked(&mut frame[..]).emit_header(header);
     let payload_len = message
         .encode(&mut frame[hlen..MAX_FRAME_LEN - MIC_LEN])
         .map_err(|_| Error::EncodeTooLong)?;
@@ -300,44 +434,36 @@ impl Receiver {
 
     /// Everything but the state update: the decoded frame and its freshness.
     fn authenticate(&self, bytes: &[u8]) -> Result<(Frame, Freshness), Error> {
+        let view = FrameView::new_unchecked(bytes);
+        // Enough bytes to read the identity first; the identity; then the
+        // rest of the length, for the form byte 0 names.
         if bytes.len() < SHORT_HEADER_LEN + 1 + MIC_LEN {
             return Err(Error::DecodeTruncated);
         }
         if bytes.len() > MAX_FRAME_LEN {
             return Err(Error::DecodeTooLong);
         }
-        let byte0 = bytes[0];
-        let version = byte0 >> 4;
+        let version = view.version();
         if version != PROTOCOL_VERSION {
             return Err(Error::DecodeWrongVersion(version));
         }
-        let fleet = bytes[1];
+        let fleet = view.fleet();
         if fleet != self.fleet {
             return Err(Error::DecodeWrongFleet(fleet));
         }
-        let sender = byte0 & SENDER_MASK;
+        let sender = view.sender();
         if sender >= self.fleet_size {
             return Err(Error::DecodeUnknownSender(sender));
         }
-        let form = if byte0 & LONG_FLAG != 0 {
-            SeqForm::Long
-        } else {
-            SeqForm::Short
-        };
-        let hlen = match form {
-            SeqForm::Short => SHORT_HEADER_LEN,
-            SeqForm::Long => LONG_HEADER_LEN,
-        };
-        if bytes.len() < hlen + 1 + MIC_LEN {
-            return Err(Error::DecodeTruncated);
-        }
-        let (payload, tag) = bytes[hlen..].split_at(bytes.len() - hlen - MIC_LEN);
+        view.check_len()?;
+        let form = view.form();
+        let (payload, tag) = (view.payload(), view.mic());
         let window = self.windows[usize::from(sender)];
         let authentic = |seq: u32| {
             mic::verify(
                 &self.key,
                 &MicInput {
-                    header0: byte0,
+                    header0: bytes[0],
                     fleet,
                     seq,
                     payload,
@@ -347,12 +473,13 @@ impl Receiver {
         };
         let seq = match form {
             SeqForm::Long => {
-                let seq = u32::from_be_bytes([bytes[2], bytes[3], bytes[4], bytes[5]]);
+                let seq = view.seq_bits();
                 authentic(seq).then_some(seq)
             }
             SeqForm::Short => {
                 let window = window.ok_or(Error::DecodeNoSequenceContext)?;
-                short_seq_candidates(bytes[2], window.top()).find(|&seq| authentic(seq))
+                short_seq_candidates(view.seq_bits() as u8, window.top())
+                    .find(|&seq| authentic(seq))
             }
         }
         .ok_or(Error::DecodeBadMic)?;
@@ -364,14 +491,13 @@ impl Receiver {
             return Err(Error::DecodeEpochMismatch);
         }
         let verdict = window.map_or(Freshness::Fresh, |w| w.check(seq));
-        let header = Header {
-            version,
-            fleet,
-            sender,
-            seq,
-            form,
-        };
-        Ok((Frame { header, message }, verdict))
+        Ok((
+            Frame {
+                header: view.header(seq),
+                message,
+            },
+            verdict,
+        ))
     }
 }
 

@@ -24,7 +24,7 @@ pub mod serial;
 pub mod vectors;
 
 pub use error::Error;
-pub use frame::{Frame, Header, MAX_FRAME_LEN, Receiver, SeqForm, Transmitter};
+pub use frame::{Frame, FrameView, Header, MAX_FRAME_LEN, Receiver, SeqForm, Transmitter};
 pub use message::{
     Cell, CellVisit, DIGEST_CELLS, Farewell, FarewellReason, HISTORY_LEN, Health, Hello, MAX_BOATS,
     Message, Move, Report, Trace, VisitDigest, nearest_step,

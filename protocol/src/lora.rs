@@ -71,7 +71,7 @@ mod tests {
         assert_eq!(t, Duration::from_micros(164_864));
     }
 
-    /// DESIGN.md: 16 bytes at SF12 is "about 1.3 s" (40.25 symbols of
+    /// 16 bytes at SF12 take about 1.3 s on air (40.25 symbols of
     /// 32.768 ms, low data rate optimisation on).
     #[test]
     fn sixteen_bytes_at_sf12_is_1_3_s() {

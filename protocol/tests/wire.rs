@@ -71,8 +71,14 @@ mod vectors_are_exact {
     }
 
     #[test]
-    fn report_frame_is_16_bytes() {
-        assert_eq!(vectors::report().frame.len(), 16);
+    fn a_report_seals_to_16_bytes_on_air() {
+        // 3 header bytes + 9 of postcard payload + 4 of MIC: the sealer's
+        // length, not the pinned constant's.
+        let v = vectors::report();
+        let mut out = [0u8; MAX_FRAME_LEN];
+        let len = frame::seal(&vectors::KEY, &v.header, &v.message, &mut out).unwrap();
+        assert_eq!(len, 16);
+        assert_eq!(v.message.encode(&mut [0u8; MAX_FRAME_LEN]).unwrap(), 9);
     }
 }
 
@@ -636,5 +642,61 @@ mod moves {
         }
         assert_eq!(Move::between(c, Cell::new(7, 5)), None);
         assert_eq!(Cell::new(0, 3).moved(Move::N), None);
+    }
+}
+
+mod frame_view {
+    use super::*;
+    use protocol::FrameView;
+
+    #[test]
+    fn the_view_reads_each_vectors_envelope_in_place() {
+        for v in vectors::all() {
+            let view = FrameView::new_checked(v.frame).unwrap();
+            assert_eq!(view.version(), v.header.version, "{}", v.name);
+            assert_eq!(view.fleet(), v.header.fleet, "{}", v.name);
+            assert_eq!(view.sender(), v.header.sender, "{}", v.name);
+            assert_eq!(view.form(), v.header.form, "{}", v.name);
+            assert_eq!(view.header_len(), v.header.len(), "{}", v.name);
+            let low = match v.header.form {
+                SeqForm::Short => v.header.seq & 0xff,
+                SeqForm::Long => v.header.seq,
+            };
+            assert_eq!(view.seq_bits(), low, "{}", v.name);
+            assert_eq!(view.header(v.header.seq), v.header, "{}", v.name);
+            assert_eq!(
+                view.header_len() + view.payload().len() + view.mic().len(),
+                v.frame.len()
+            );
+        }
+    }
+
+    #[test]
+    fn emitting_a_header_writes_the_vectors_bytes() {
+        for v in vectors::all() {
+            let mut buf = [0u8; MAX_FRAME_LEN];
+            FrameView::new_unchecked(&mut buf[..]).emit_header(&v.header);
+            assert_eq!(
+                &buf[..v.header.len()],
+                &v.frame[..v.header.len()],
+                "{}",
+                v.name
+            );
+        }
+    }
+
+    #[test]
+    fn a_checked_view_refuses_what_its_accessors_could_not_read() {
+        assert_eq!(FrameView::new_checked(&[][..]), Err(Error::DecodeTruncated));
+        let hello = vectors::hello().frame;
+        // A long-form header announced, not there.
+        assert_eq!(
+            FrameView::new_checked(&hello[..LONG_HEADER_LEN + MIC_LEN]),
+            Err(Error::DecodeTruncated)
+        );
+        assert_eq!(
+            FrameView::new_checked(&[0x10u8; MAX_FRAME_LEN + 1][..]),
+            Err(Error::DecodeTooLong)
+        );
     }
 }
