@@ -6,12 +6,15 @@
 
 use std::net::{SocketAddr, UdpSocket};
 
-use mavlink::dialects::ardupilotmega::{MavFrame, MavMessage};
+use mavlink::dialects::ardupilotmega::{
+    BATTERY_STATUS_DATA, GLOBAL_POSITION_INT_DATA, HEARTBEAT_DATA, MavAutopilot, MavFrame,
+    MavMessage, MavModeFlag, MavState, MavType, SYS_STATUS_DATA,
+};
 use mavlink::{MavHeader, MavlinkReader, MavlinkVersion};
-use onboard::agent::Charge;
-use onboard::autopilot::{ROVER_GUIDED, autopilot_report};
+use onboard::boat::autopilot::{ROVER_GUIDED, degrees_e7};
+use onboard::core::ports::Charge;
+use onboard::core::world::geo::GeoFrame;
 use onboard::protocol::Cell;
-use onboard::world::geo::GeoFrame;
 
 /// Where the simulated lake lies on Earth: the north-west corner of the
 /// 14×10 grid near Lake Ypacaraí (Paraguay), rows running north to south.
@@ -131,4 +134,45 @@ impl SimAutopilot {
         }
         Ok(())
     }
+}
+
+/// The messages an autopilot sends about itself (what this stand-in sends): HEARTBEAT, GLOBAL_POSITION_INT and
+/// BATTERY_STATUS.
+pub fn autopilot_report(
+    mode: u32,
+    lat: f64,
+    lon: f64,
+    battery: Option<Charge>,
+    step_ms: u64,
+) -> Vec<MavMessage> {
+    let mut out = vec![
+        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: mode,
+            mavtype: MavType::MAV_TYPE_SURFACE_BOAT,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+                | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
+            system_status: MavState::MAV_STATE_ACTIVE,
+            mavlink_version: 3,
+        }),
+        MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+            lat: degrees_e7(lat),
+            lon: degrees_e7(lon),
+            ..Default::default()
+        }),
+    ];
+    if let Some(c) = battery {
+        out.push(MavMessage::BATTERY_STATUS(BATTERY_STATUS_DATA {
+            id: 0,
+            battery_remaining: c.percent.min(100) as i8,
+            // 0 means "unknown" in MAVLink: an empty battery reads 0 %.
+            time_remaining: (u64::from(c.steps_left) * step_ms / 1000) as i32,
+            ..Default::default()
+        }));
+        out.push(MavMessage::SYS_STATUS(SYS_STATUS_DATA {
+            battery_remaining: c.percent.min(100) as i8,
+            ..Default::default()
+        }));
+    }
+    out
 }

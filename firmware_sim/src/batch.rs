@@ -11,9 +11,9 @@
 
 use std::sync::Arc;
 
-use onboard::world::Map;
-use onboard::world::observation::View;
-use onboard::world::reward::mean_weighted_idleness;
+use onboard::core::world::Map;
+use onboard::core::world::observation::View;
+use onboard::core::world::reward::mean_weighted_idleness;
 use protocol::Move;
 
 use crate::env::{ConfigError, Env, EnvConfig, StepOutcome, episode_seed};
@@ -250,19 +250,24 @@ impl BatchEnv {
 impl BatchEnv {
     /// Turns per-boat scores (`[batch, agents, 8]`, e.g. a network's
     /// Q-values) into move codes `[batch, agents]` with the boats' one
-    /// conflict rule ([`onboard::baseline::deconflict`]).
+    /// conflict rule ([`onboard::core::baseline::deconflict`]).
     pub fn decide(&self, scores: &[f32], out: &mut [i64]) -> Result<(), BatchError> {
         let n = self.agents();
         check("scores", self.len() * n * 8, scores.len())?;
         check("moves", self.len() * n, out.len())?;
-        let mut rows = [[0.0f32; 8]; onboard::capacity::MAX_BOATS];
-        let mut moves = [Move::Stay; onboard::capacity::MAX_BOATS];
+        let mut rows = [[0.0f32; 8]; onboard::core::capacity::MAX_BOATS];
+        let mut moves = [Move::Stay; onboard::core::capacity::MAX_BOATS];
         for (k, env) in self.envs.iter().enumerate() {
             for (i, row) in rows.iter_mut().enumerate().take(n) {
                 row.copy_from_slice(&scores[(k * n + i) * 8..(k * n + i + 1) * 8]);
             }
             let marks = env.marks();
-            onboard::baseline::deconflict(env.map(), &marks[..n], &rows[..n], &mut moves[..n]);
+            onboard::core::baseline::deconflict(
+                env.map(),
+                &marks[..n],
+                &rows[..n],
+                &mut moves[..n],
+            );
             write_codes(&moves[..n], &mut out[k * n..(k + 1) * n]);
         }
         Ok(())
@@ -280,7 +285,7 @@ impl BatchEnv {
     ) -> Result<(), BatchError> {
         let n = self.agents();
         check("moves", self.len() * n, out.len())?;
-        let mut moves = [Move::Stay; onboard::capacity::MAX_BOATS];
+        let mut moves = [Move::Stay; onboard::core::capacity::MAX_BOATS];
         for (k, env) in self.envs.iter().enumerate() {
             planner.reset(env, self.episode_seeds[k]);
             planner.act(env, &mut moves[..n]);

@@ -5,8 +5,8 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use onboard::world::Map;
-use onboard::world::observation::View;
+use onboard::core::world::Map;
+use onboard::core::world::observation::View;
 use protocol::Move;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;

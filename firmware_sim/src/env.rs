@@ -21,10 +21,10 @@
 use std::fmt;
 use std::sync::Arc;
 
-use onboard::capacity::MAX_BOATS;
-use onboard::world::observation::{View, observation_len, write_observation};
-use onboard::world::reward::{COLLISION_PENALTY, ILLEGAL_MOVE_PENALTY, travel_reward};
-use onboard::world::{BoatMark, Map, VisitState};
+use onboard::core::capacity::MAX_BOATS;
+use onboard::core::world::observation::{View, observation_len, write_observation};
+use onboard::core::world::reward::{COLLISION_PENALTY, ILLEGAL_MOVE_PENALTY, travel_reward};
+use onboard::core::world::{BoatMark, Map, VisitState};
 use protocol::{Cell, Move};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;

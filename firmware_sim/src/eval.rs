@@ -3,8 +3,8 @@
 
 use std::sync::Arc;
 
-use onboard::world::Map;
-use onboard::world::reward::mean_weighted_idleness;
+use onboard::core::world::Map;
+use onboard::core::world::reward::mean_weighted_idleness;
 use protocol::{Cell, Move};
 use serde::Serialize;
 

@@ -1,7 +1,7 @@
 //! Loopback missions: one real `onboard run` process per boat, each with a
 //! UDP link on 127.0.0.1 to this simulator, which is their radio hub (the
 //! channel model), their clock and their position and battery source
-//! (`onboard::sim_link`, lock-step, so the run is deterministic). With
+//! (`onboard::boat::sim_link`, lock-step, so the run is deterministic). With
 //! [`Loopback::mavlink`], each boat's position, battery and helm go over
 //! MAVLink 2 instead, to a stand-in autopilot per boat
 //! ([`crate::autopilot_sim`]): the real MAVLink path, end to end.
@@ -12,11 +12,11 @@ use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::time::Duration;
 
-use onboard::agent::Stats;
-use onboard::boat_config::{AutopilotToml, BoatToml, GeoToml, LinkToml};
+use onboard::boat::config::{AutopilotToml, BoatToml, GeoToml, KeyHex, LinkToml};
+use onboard::boat::sim_link::{BoatMessage, HubMessage, HubPoll};
+use onboard::core::agent::Stats;
+use onboard::core::world::{BoatMark, Map};
 use onboard::protocol::{Cell, Move};
-use onboard::sim_link::{BoatMessage, HubMessage, HubPoll};
-use onboard::world::{BoatMark, Map};
 
 use crate::autopilot_sim::{SIM_ORIGIN, SimAutopilot};
 use crate::channel::Channel;
@@ -70,7 +70,7 @@ struct Processes {
     restarted: bool,
     last: Vec<(Vec<Move>, Vec<BoatMark>)>,
     stats: Vec<Stats>,
-    timing: onboard::agent::Timing,
+    timing: onboard::core::agent::Timing,
     autopilots: Vec<SimAutopilot>,
 }
 
@@ -346,7 +346,7 @@ pub fn run_processes(
     let t = spec.timing;
     let mut autopilots = Vec::new();
     if loopback.mavlink {
-        let frame = onboard::world::geo::GeoFrame::new(
+        let frame = onboard::core::world::geo::GeoFrame::new(
             SIM_ORIGIN[0],
             SIM_ORIGIN[1],
             0.0,
@@ -362,10 +362,10 @@ pub fn run_processes(
             boat_id: i as u8,
             fleet_size: n as u8,
             fleet_id: spec.fleet_id,
-            fleet_key: hex::encode(spec.key.0),
+            fleet_key: KeyHex(hex::encode(spec.key.0)),
             epoch: 1,
             epoch_file: None,
-            map: absolute(&loopback.map_dir).display().to_string(),
+            map: absolute(&loopback.map_dir),
             model: model.clone(),
             fallback: fallback.name().to_string(),
             mission_steps: spec.steps,

@@ -14,8 +14,8 @@ use firmware_sim::env::{
 };
 use firmware_sim::loopback::{Loopback, default_onboard, run_processes};
 use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
+use firmware_sim::sweep::{self, LossKind};
 use firmware_sim::{bench, eval, plot, policy};
-use onboard::map_file;
 
 #[derive(Parser)]
 #[command(
@@ -193,8 +193,8 @@ struct BenchArgs {
     json: bool,
 }
 
-fn load(world: &WorldArgs) -> Result<(Arc<onboard::world::Map>, String, EnvConfig), String> {
-    let file = map_file::load(&map_file::resolve(&world.map)).map_err(|e| e.to_string())?;
+fn load(world: &WorldArgs) -> Result<(Arc<onboard::core::world::Map>, String, EnvConfig), String> {
+    let file = firmware_sim::maps::load(&world.map).map_err(|e| e.to_string())?;
     let mut cfg = EnvConfig::paper(world.agents);
     cfg.batteries = world.battery;
     cfg.failure_probability = world.failure_probability;
@@ -284,7 +284,7 @@ fn run_bench(args: BenchArgs) -> Result<(), String> {
 
 fn rollout(args: RolloutArgs) -> Result<(), String> {
     use firmware_sim::env::{Env, episode_seed};
-    use onboard::world::observation::View;
+    use onboard::core::world::observation::View;
     let (map, _, cfg) = load(&args.world)?;
     let per_boat = match args.view.as_str() {
         "shared" => false,
@@ -322,8 +322,8 @@ fn rollout(args: RolloutArgs) -> Result<(), String> {
 }
 
 /// The map of a mission (loaded once per command).
-fn fleet_map(fleet: &FleetArgs) -> Result<Arc<onboard::world::Map>, String> {
-    let file = map_file::load(&map_file::resolve(&fleet.map)).map_err(|e| e.to_string())?;
+fn fleet_map(fleet: &FleetArgs) -> Result<Arc<onboard::core::world::Map>, String> {
+    let file = firmware_sim::maps::load(&fleet.map).map_err(|e| e.to_string())?;
     Ok(Arc::from(file.map))
 }
 
@@ -357,67 +357,9 @@ fn mission_spec(fleet: &FleetArgs, channel: &str, seed: u64) -> Result<MissionSp
     Ok(spec)
 }
 
-fn print_summary(r: &MissionReport) {
-    println!(
-        "mission: {} boats, {} steps, policy {}, channel {}, seed {}, batteries {}",
-        r.agents,
-        r.steps,
-        r.policy,
-        r.channel,
-        r.seed,
-        if r.batteries { "on" } else { "off" }
-    );
-    println!(
-        "reward R {:.2}   mu {:.2}   collisions {} (stale view {}, movement failure {}, other {})   illegal moves {}",
-        r.reward,
-        r.mu,
-        r.collisions,
-        r.collisions_stale_view,
-        r.collisions_movement_failure,
-        r.collisions_other,
-        r.illegal
-    );
-    println!(
-        "view divergence {:.3} boats/decision   channel: delivered {}, lost {}, collided {}, corrupted {}, forged {} + replays {} injected",
-        r.view_divergence,
-        r.channel_stats.delivered,
-        r.channel_stats.lost,
-        r.channel_stats.collided,
-        r.channel_stats.corrupted,
-        r.channel_stats.forged_injected,
-        r.channel_stats.replays_injected
-    );
-    println!(
-        "boat  reward  died  frames  bytes  airtime_s  duty_%   accepted  bad_mic  replayed  stale  other  network  fallback  careful"
-    );
-    for b in &r.boats {
-        println!(
-            "{:>4}  {:>6.2}  {:>4}  {:>6}  {:>5}  {:>9.2}  {:>6.3}  {:>8}  {:>7}  {:>8}  {:>5}  {:>5}  {:>7}  {:>8}  {:>7}",
-            b.id,
-            b.reward,
-            b.died_at.map_or("-".to_string(), |d| d.to_string()),
-            b.frames_sent,
-            b.bytes_sent,
-            b.airtime_s,
-            100.0 * b.duty_cycle,
-            b.frames_accepted,
-            b.rejected_bad_mic,
-            b.rejected_replayed,
-            b.rejected_stale,
-            b.rejected_other,
-            b.network_decisions,
-            b.fallback_decisions,
-            b.careful_decisions
-        );
-        if let Some(e) = &b.model_refused {
-            println!("      model refused: {e}");
-        }
-    }
-}
-
 fn run_any(
     fleet: &FleetArgs,
-    map: Arc<onboard::world::Map>,
+    map: Arc<onboard::core::world::Map>,
     spec: &MissionSpec,
     workdir: Option<&std::path::Path>,
     restart: Option<(usize, u32)>,
@@ -437,7 +379,7 @@ fn run_any(
     });
     let loopback = Loopback {
         onboard: fleet.onboard.clone().unwrap_or_else(default_onboard),
-        map_dir: map_file::resolve(&fleet.map),
+        map_dir: firmware_sim::maps::resolve(&fleet.map),
         workdir,
         restart,
         mavlink: autopilot.mavlink,
@@ -503,7 +445,7 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
             serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
         );
     } else {
-        print_summary(&report);
+        print!("{}", report.summary());
     }
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
@@ -528,89 +470,29 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
 }
 
 fn run_sweep(args: SweepArgs) -> Result<(), String> {
-    if args.losses.iter().any(|p| !(0.0..1.0).contains(p)) {
-        return Err(format!("--losses: each in [0, 1), got {:?}", args.losses));
-    }
-    let mut kinds = vec!["iid"];
+    let mut kinds = vec![LossKind::Iid];
     if args.burst {
-        kinds.push("burst");
+        kinds.push(LossKind::Burst);
     }
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("--out: {e}"))?;
-    let mut csv = String::from(
-        "kind,loss,seed,reward,perfect_reward,collisions,stale_view_collisions,movement_failure_collisions,view_divergence\n",
-    );
-    let mut series = Vec::new();
     let map = fleet_map(&args.fleet)?;
     // Sweeps run on the hub's positions (the MAVLink path does not change
     // a mission: tests/mission.rs).
-    let run = |spec: &MissionSpec| {
+    let result = sweep::run(&kinds, &args.losses, args.seeds, |channel, seed| {
         run_any(
             &args.fleet,
             map.clone(),
-            spec,
+            &mission_spec(&args.fleet, channel, seed)?,
             None,
             None,
             &AutopilotArgs::default(),
         )
-    };
-    let mut perfect = Vec::new();
-    for seed in 0..args.seeds {
-        perfect.push(run(&mission_spec(&args.fleet, "perfect", seed)?)?);
-    }
-    let perfect_mean: f64 =
-        perfect.iter().map(|r| f64::from(r.reward)).sum::<f64>() / perfect.len().max(1) as f64;
-    println!("kind   loss  mean_reward  retention  collisions  stale_view");
-    for kind in kinds {
-        let mut points = Vec::new();
-        for &loss in &args.losses {
-            let channel = match (kind, loss) {
-                (_, 0.0) => "perfect".to_string(),
-                ("iid", l) => format!("loss:{l}"),
-                // Mean loss of a Gilbert–Elliott link (loss 1 when bad) is
-                // enter / (enter + leave); leave = 1/3 gives bursts of 3.
-                (_, l) => {
-                    let leave = 1.0 / 3.0;
-                    format!("burst:{}:{leave}", l * leave / (1.0 - l))
-                }
-            };
-            let (mut sum, mut collisions, mut stale) = (0.0f64, 0u32, 0u32);
-            for seed in 0..args.seeds {
-                // Loss 0 is the perfect channel already run above.
-                let r = if channel == "perfect" {
-                    perfect[seed as usize].clone()
-                } else {
-                    run(&mission_spec(&args.fleet, &channel, seed)?)?
-                };
-                sum += f64::from(r.reward);
-                collisions += r.collisions;
-                stale += r.collisions_stale_view;
-                csv.push_str(&format!(
-                    "{kind},{loss},{seed},{},{},{},{},{},{}\n",
-                    r.reward,
-                    perfect[seed as usize].reward,
-                    r.collisions,
-                    r.collisions_stale_view,
-                    r.collisions_movement_failure,
-                    r.view_divergence
-                ));
-            }
-            let mean = sum / args.seeds.max(1) as f64;
-            let retention = if perfect_mean.abs() > f64::EPSILON {
-                mean / perfect_mean
-            } else {
-                0.0
-            };
-            println!(
-                "{kind:<5}  {loss:>4.2}  {mean:>11.2}  {retention:>9.3}  {collisions:>10}  {stale:>10}"
-            );
-            points.push((loss, retention));
-        }
-        series.push((kind.to_string(), points));
-    }
+    })?;
+    print!("{}", result.table());
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("--out: {e}"))?;
     let csv_path = args.out.join("sweep.csv");
-    std::fs::write(&csv_path, csv).map_err(|e| format!("{}: {e}", csv_path.display()))?;
+    std::fs::write(&csv_path, result.csv()).map_err(|e| format!("{}: {e}", csv_path.display()))?;
     let svg = args.out.join("retention.svg");
-    plot::write_retention(&svg, &series).map_err(|e| format!("{}: {e}", svg.display()))?;
+    plot::write_retention(&svg, &result.series()).map_err(|e| format!("{}: {e}", svg.display()))?;
     eprintln!("wrote {} and {}", csv_path.display(), svg.display());
     Ok(())
 }

@@ -3,8 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use onboard::world::Map;
-use onboard::world::observation::AGENT_COLOURS;
+use onboard::core::world::Map;
+use onboard::core::world::observation::AGENT_COLOURS;
 use plotters::prelude::*;
 use protocol::Cell;
 

@@ -1,8 +1,8 @@
 //! Policies the simulator can run: the core's baselines (lawn mower,
 //! greedy) and uniformly random legal moves.
 
-use onboard::baseline::{LawnMower, greedy_moves};
-use onboard::pilot::{Decision, FallbackKind, Pilot, Situation};
+use onboard::core::baseline::{LawnMower, greedy_moves};
+use onboard::core::pilot::{Decision, FallbackKind, Pilot, Situation};
 use protocol::Move;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -213,13 +213,13 @@ pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
 }
 
 /// An exported model run by tract on the boat's own code path
-/// ([`onboard::pilot::Pilot`]): the observation its layout asks for (one
+/// ([`onboard::core::pilot::Pilot`]): the observation its layout asks for (one
 /// shared image or one ego image per boat), the network's Q-values, then
 /// the boats' conflict rule.
 #[derive(Debug)]
 pub struct ModelPolicy {
     name: String,
-    pilot: Pilot<onboard::model::TractPolicy>,
+    pilot: Pilot<onboard::boat::model::TractPolicy>,
     scratch: Vec<f32>,
 }
 
@@ -228,10 +228,10 @@ impl ModelPolicy {
     pub fn load(
         path: &std::path::Path,
         env: &Env,
-    ) -> Result<ModelPolicy, onboard::model::ModelError> {
-        let network = onboard::model::TractPolicy::load(
+    ) -> Result<ModelPolicy, onboard::boat::model::ModelError> {
+        let network = onboard::boat::model::TractPolicy::load(
             path,
-            Some(onboard::model::Expectations {
+            Some(onboard::boat::model::Expectations {
                 map: env.map(),
                 agents: env.config().agents,
             }),

@@ -3,22 +3,15 @@
 //! never change a view; lossy channels keep the fleet patrolling safely;
 //! dead boats become obstacles.
 
+mod common;
+
 use std::path::Path;
-use std::sync::Arc;
 
 use firmware_sim::channel::ChannelSpec;
 use firmware_sim::mission::{MissionSpec, PolicySpec, run_centralized, run_inprocess};
-use onboard::map_file;
-use onboard::pilot::FallbackKind;
-use onboard::world::Map;
+use onboard::core::pilot::FallbackKind;
 
-fn map14() -> Arc<Map> {
-    Arc::from(
-        map_file::load(&map_file::repo_maps_dir().join("ypacarai_14x10"))
-            .unwrap()
-            .map,
-    )
-}
+use common::map14;
 
 fn model(name: &str) -> PolicySpec {
     PolicySpec::Model(Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../models/{name}.onnx")))
@@ -50,9 +43,9 @@ fn a_perfect_channel_reproduces_the_centralized_trajectory_step_for_step() {
             assert_eq!(fleet.view_divergence, 0.0, "{what}");
             assert_eq!(fleet.collisions_stale_view, 0, "{what}");
             for b in &fleet.boats {
-                assert_eq!(b.decisions_with_silent_peers, 0, "{what}");
+                assert_eq!(b.stats.decisions_with_silent_peers, 0, "{what}");
                 assert_eq!(
-                    b.rejected_bad_mic + b.rejected_replayed + b.rejected_other,
+                    b.stats.rejected.bad_mic + b.stats.rejected.replayed + b.stats.rejected.other(),
                     0
                 );
             }
@@ -71,11 +64,15 @@ fn forged_replayed_and_corrupted_frames_are_rejected_and_change_no_view() {
     let attacked = run_inprocess(map.clone(), &hostile).unwrap();
     let c = &attacked.channel_stats;
     assert!(c.forged_injected > 50 && c.replays_injected > 50, "{c:?}");
-    let mic: u32 = attacked.boats.iter().map(|b| b.rejected_bad_mic).sum();
+    let mic: u32 = attacked
+        .boats
+        .iter()
+        .map(|b| b.stats.rejected.bad_mic)
+        .sum();
     let replayed: u32 = attacked
         .boats
         .iter()
-        .map(|b| b.rejected_replayed + b.rejected_stale)
+        .map(|b| b.stats.rejected.replayed + b.stats.rejected.stale)
         .sum();
     // Every injected frame reaches the two boats other than the one it was
     // made from (that one drops it as its own).
@@ -101,7 +98,7 @@ fn forged_replayed_and_corrupted_frames_are_rejected_and_change_no_view() {
     let rejected: u64 = r
         .boats
         .iter()
-        .map(|b| u64::from(b.rejected_bad_mic + b.rejected_other))
+        .map(|b| u64::from(b.stats.rejected.bad_mic + b.stats.rejected.other()))
         .sum();
     assert_eq!(rejected, r.channel_stats.corrupted);
     assert!(r.channel_stats.corrupted > 10);
@@ -115,7 +112,7 @@ fn duplicates_and_reordering_count_each_visit_once() {
     spec.channel = ChannelSpec::parse("dup:0.5+delay:2500", 9).unwrap();
     let r = run_inprocess(map.clone(), &spec).unwrap();
     assert!(r.channel_stats.duplicated > 10);
-    let replayed: u32 = r.boats.iter().map(|b| b.rejected_replayed).sum();
+    let replayed: u32 = r.boats.iter().map(|b| b.stats.rejected.replayed).sum();
     assert!(u64::from(replayed) >= r.channel_stats.duplicated / 2);
     // Delays stay inside the step, so the views are complete at every deadline.
     assert_eq!(r.trajectories, reference.trajectories);
@@ -146,7 +143,7 @@ fn lossy_channels_keep_patrolling_without_stale_view_collisions() {
                 r.view_divergence,
                 r.boats
                     .iter()
-                    .map(|b| b.careful_decisions)
+                    .map(|b| b.stats.careful_decisions)
                     .collect::<Vec<_>>()
             );
             assert_eq!(
@@ -155,7 +152,7 @@ fn lossy_channels_keep_patrolling_without_stale_view_collisions() {
                 r.log
             );
             assert!(r.reward > 0.0, "{channel} seed {seed}");
-            assert!(r.boats.iter().all(|b| b.decisions == 30));
+            assert!(r.boats.iter().all(|b| b.stats.decisions == 30));
         }
     }
 }
@@ -205,7 +202,7 @@ fn a_refused_model_patrols_on_the_fallback_and_says_so() {
     assert!(
         r.boats
             .iter()
-            .all(|b| b.fallback_decisions == 30 && b.network_decisions == 0)
+            .all(|b| b.stats.fallback_decisions == 30 && b.stats.network_decisions == 0)
     );
     assert!(r.log[0].contains("model refused"), "{:?}", r.log);
     let lawnmower = run_inprocess(
@@ -231,7 +228,7 @@ mod loopback {
         );
         Loopback {
             onboard,
-            map_dir: map_file::repo_maps_dir().join("ypacarai_14x10"),
+            map_dir: firmware_sim::maps::repo_maps_dir().join("ypacarai_14x10"),
             workdir: std::env::temp_dir()
                 .join(format!("lakepatrol-loopback-{}-{name}", std::process::id())),
             restart,
@@ -291,12 +288,12 @@ mod loopback {
         );
         // The mission completes; the new process decides the remaining steps.
         assert_eq!(r.trajectories[1].len(), 31);
-        assert_eq!(r.boats[1].decisions, 18);
-        assert_eq!(r.boats[0].decisions, 30);
+        assert_eq!(r.boats[1].stats.decisions, 18);
+        assert_eq!(r.boats[0].stats.decisions, 30);
         // Its new frames are accepted: at the end every view is the truth.
         assert_eq!(r.divergence_last_step, 0, "{:?}", r.log);
         // Replays of old-epoch frames are refused as stale by the others.
-        assert!(r.boats[0].rejected_stale + r.boats[2].rejected_stale > 0);
+        assert!(r.boats[0].stats.rejected.stale + r.boats[2].stats.rejected.stale > 0);
         assert_eq!(r.collisions_stale_view, 0);
     }
 
@@ -365,12 +362,37 @@ mod loopback {
         let t = &r.trajectories[1];
         assert!(t[10..=14].iter().all(|&c| c == t[10]), "{:?}", &t[8..17]);
         assert_ne!(t[14], t[16], "it resumed");
-        assert_eq!(r.boats[1].decisions, 30);
+        assert_eq!(r.boats[1].stats.decisions, 30);
         // The others never lost theirs.
         assert!(
             !r.log
                 .iter()
                 .any(|l| l.starts_with("boat 0 ") && l.contains("LOST"))
         );
+    }
+}
+
+#[test]
+fn the_summary_names_the_mission_and_each_boat() {
+    let mut spec = MissionSpec::new(2, PolicySpec::Baseline(FallbackKind::Greedy), 4);
+    spec.steps = 6;
+    let r = run_inprocess(map14(), &spec).unwrap();
+    let text = r.summary();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(
+        lines[0].starts_with("mission: 2 boats, 6 steps, policy greedy"),
+        "{text}"
+    );
+    assert!(
+        lines[1].contains(&format!("reward R {:.2}", r.reward)),
+        "{text}"
+    );
+    // A header, then one line per boat: id, reward, frames sent.
+    assert_eq!(lines.len(), 4 + 2, "{text}");
+    for (b, line) in r.boats.iter().zip(&lines[4..]) {
+        let fields: Vec<&str> = line.split_whitespace().collect();
+        assert_eq!(fields[0], b.id.to_string());
+        assert_eq!(fields[1], format!("{:.2}", b.reward));
+        assert_eq!(fields[3], b.stats.frames_sent.to_string());
     }
 }

@@ -2,21 +2,13 @@
 //! never worse than greedy where its rollouts are exact; blind to the real
 //! move failures; deterministic for a seed.
 
-use std::sync::Arc;
+mod common;
 
 use firmware_sim::env::{Env, EnvConfig, episode_seed};
 use firmware_sim::eval::{evaluate, run_episode};
 use firmware_sim::policy::{GreedyPolicy, RolloutPolicy, baseline};
-use onboard::map_file;
-use onboard::world::Map;
 
-fn map14() -> Arc<Map> {
-    Arc::from(
-        map_file::load(&map_file::repo_maps_dir().join("ypacarai_14x10"))
-            .unwrap()
-            .map,
-    )
-}
+use common::map14;
 
 #[test]
 fn without_failures_the_planner_never_does_worse_than_greedy() {

@@ -1,14 +1,15 @@
 //! The ground truth, one test per rule of the environment.
 
+mod common;
+
 use std::sync::Arc;
 
 use firmware_sim::batch::{BatchEnv, BatchView};
 use firmware_sim::env::{
     Charges, CollisionKind, ConfigError, Deploy, Env, EnvConfig, episode_seed,
 };
-use onboard::map_file;
-use onboard::world::Map;
-use onboard::world::observation::View;
+use onboard::core::world::Map;
+use onboard::core::world::observation::View;
 use protocol::{Cell, Move};
 
 /// A 7×7 grid: land border, 5×5 water inside with importance 0.1·(row+col)/…
@@ -146,10 +147,7 @@ fn a_collision_unblocks_nothing_a_same_target_pair_blocks_a_follower() {
 
 #[test]
 fn failures_happen_5_percent_of_the_time_uniformly_over_8_moves() {
-    let map = map_file::load(&map_file::repo_maps_dir().join("ypacarai_58x38"))
-        .unwrap()
-        .map;
-    let map: Arc<Map> = Arc::from(map);
+    let map = common::load_map("ypacarai_58x38");
     let centre = Cell::new(30, 20);
     assert!(
         Move::ACTIONS
@@ -341,11 +339,7 @@ fn spread_charges_are_a_permutation_of_100_85_70() {
 
 #[test]
 fn the_same_seed_gives_the_same_episode_bit_for_bit() {
-    let map: Arc<Map> = Arc::from(
-        map_file::load(&map_file::repo_maps_dir().join("ypacarai_14x10"))
-            .unwrap()
-            .map,
-    );
+    let map: Arc<Map> = common::map14();
     let run = |seed: u64| {
         let mut cfg = EnvConfig::paper(4);
         cfg.batteries = true;
@@ -416,11 +410,7 @@ fn bad_configurations_are_refused_with_a_reason() {
 
 #[test]
 fn the_batch_writes_each_envs_observation_and_resets_finished_ones() {
-    let map: Arc<Map> = Arc::from(
-        map_file::load(&map_file::repo_maps_dir().join("ypacarai_14x10"))
-            .unwrap()
-            .map,
-    );
+    let map: Arc<Map> = common::map14();
     let cfg = EnvConfig::paper(2);
     for view in [BatchView::Shared, BatchView::PerBoat] {
         let mut batch = BatchEnv::new(map.clone(), cfg.clone(), 3, 5, view).unwrap();
@@ -473,11 +463,7 @@ fn the_batch_writes_each_envs_observation_and_resets_finished_ones() {
 
 #[test]
 fn batch_decide_applies_the_core_conflict_rule_to_each_env() {
-    let map: Arc<Map> = Arc::from(
-        map_file::load(&map_file::repo_maps_dir().join("ypacarai_14x10"))
-            .unwrap()
-            .map,
-    );
+    let map: Arc<Map> = common::map14();
     let batch = BatchEnv::new(map.clone(), EnvConfig::paper(3), 4, 9, BatchView::Shared).unwrap();
     // Scores that make every boat want the same direction (a conflict-prone
     // choice), different per environment.
@@ -500,7 +486,7 @@ fn batch_decide_applies_the_core_conflict_rule_to_each_env() {
             })
             .collect();
         let mut want = [Move::Stay; 3];
-        onboard::baseline::deconflict(&map, &env.marks()[..3], &rows, &mut want);
+        onboard::core::baseline::deconflict(&map, &env.marks()[..3], &rows, &mut want);
         let got: Vec<Move> = codes[k * 3..(k + 1) * 3]
             .iter()
             .map(|&c| Move::from_code(c as u8).unwrap())

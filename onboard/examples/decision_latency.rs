@@ -1,4 +1,4 @@
-//! The decision benchmark of issue 5: one boat step on the boat's own code
+//! The decision benchmark: one boat step on the boat's own code
 //! path (observe + infer with tract + choose, `Pilot::decide`) against ONNX
 //! Runtime's bare inference of the same model on the same observations, one
 //! thread each, interleaved in one run; and the heap allocations of one
@@ -14,14 +14,14 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use onboard::baseline::deconflict;
-use onboard::map_file;
-use onboard::model::{Expectations, TractPolicy};
-use onboard::ort_runtime::OrtPolicy;
-use onboard::pilot::{Decision, FallbackKind, Pilot, Situation, write_network_observation};
-use onboard::policy::Policy;
+use onboard::boat::map_file;
+use onboard::boat::model::{Expectations, TractPolicy};
+use onboard::boat::ort_runtime::OrtPolicy;
+use onboard::core::baseline::deconflict;
+use onboard::core::pilot::{Decision, FallbackKind, Pilot, Situation, write_network_observation};
+use onboard::core::policy::Policy;
+use onboard::core::world::{BoatMark, Map, VisitState};
 use onboard::protocol::Move;
-use onboard::world::{BoatMark, Map, VisitState};
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 
 #[global_allocator]
@@ -98,9 +98,11 @@ fn run() -> Result<(), String> {
     let info = probe.info().clone();
     drop(probe);
     let map_name = info.props.get("map_name").cloned().unwrap_or_default();
-    let map = map_file::load(&map_file::repo_maps_dir().join(&map_name))
-        .map_err(|e| e.to_string())?
-        .map;
+    let map = map_file::load(
+        &std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../maps")).join(&map_name),
+    )
+    .map_err(|e| e.to_string())?
+    .map;
     let agents = info.agents;
     let expect = Expectations { map: &map, agents };
     let tract = TractPolicy::load(&model, Some(expect)).map_err(|e| e.to_string())?;

@@ -1,35 +1,25 @@
-//! The boat's agent. The core (everything without the `std` feature) is
-//! `no_std` and allocation-free with fixed capacities ([`capacity`]): the
-//! lake world shared with the simulator and the trainer ([`world`]) and the
-//! non-learned policies ([`baseline`]). The `std` feature adds the
-//! `onboard` binary and its tools.
+//! The boat's agent, in two parts that say by their folder where they run:
+//!
+//! * [`core`]: `no_std` and allocation-free with fixed capacities — the
+//!   lake world shared with the simulator and the trainer, the baselines,
+//!   the pilot, the fleet view, the sans-IO agent, the [`core::ports`] it
+//!   is driven through and the radio drivers written against embedded-hal
+//!   and embedded-io. It builds for a microcontroller
+//!   (`thumbv7em-none-eabihf`, no allocator).
+//! * [`boat`] (feature `std`): what a Linux boat adds — map and config
+//!   files, tract inference (`tract`), MAVLink to the autopilot
+//!   (`mavlink`), the Linux links (`linux-hal`) and, for simulator
+//!   missions only, the hub's datagrams (`sim-hub`).
+//!
+//! The `onboard` binary (`src/bin/onboard/`, feature `cli`) is a thin front
+//! end over both.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 
-pub mod agent;
+pub mod core;
+
 #[cfg(feature = "std")]
-pub mod autopilot;
-pub mod baseline;
-#[cfg(feature = "std")]
-pub mod boat_config;
-pub mod capacity;
-pub mod fleet;
-#[cfg(feature = "std")]
-pub mod golden;
-#[cfg(feature = "std")]
-pub mod hw;
-#[cfg(feature = "std")]
-pub mod map_file;
-#[cfg(feature = "std")]
-pub mod model;
-#[cfg(feature = "ort")]
-pub mod ort_runtime;
-pub mod pilot;
-pub mod policy;
-pub mod radio;
-#[cfg(feature = "std")]
-pub mod sim_link;
-pub mod world;
+pub mod boat;
 
 /// The wire format the boat speaks, re-exported so tools and the simulator
 /// use the same types as the boat.

@@ -4,17 +4,18 @@
 //! boot's long frames (out of range until then) place each other within
 //! two steps, not at the next scheduled Hello.
 
+mod common;
+
+use std::convert::Infallible;
 use std::sync::Arc;
 
-use onboard::agent::{
-    Agent, AgentConfig, Charge, ConfigError, Event, HelloField, Radio, Timing, Vessel,
-};
-use onboard::fleet::ViewConfig;
-use onboard::map_file;
-use onboard::model::TractPolicy;
-use onboard::pilot::{FallbackKind, Pilot};
+use onboard::boat::model::TractPolicy;
+use onboard::core::agent::{Agent, AgentConfig, ConfigError, Event, HelloField, Timing};
+use onboard::core::fleet::ViewConfig;
+use onboard::core::pilot::{FallbackKind, Pilot};
+use onboard::core::ports::{Charge, ErrorKind, ErrorType, Radio, Vessel};
+use onboard::core::world::Map;
 use onboard::protocol::{Cell, FleetKey, MAX_FRAME_LEN};
-use onboard::world::Map;
 
 /// Every frame sent is heard by the other agent at once, except that
 /// frames to boat `i` sent before `open_from[i]` ms are lost.
@@ -29,26 +30,39 @@ struct End<'a> {
     me: usize,
 }
 
+impl ErrorType for End<'_> {
+    type Error = Infallible;
+}
+
 impl Radio for End<'_> {
-    fn transmit(&mut self, now: u64, frame: &[u8]) {
+    fn transmit(&mut self, now: u64, frame: &[u8]) -> Result<(), Infallible> {
         let to = 1 - self.me;
         if now >= self.air.open_from[to] {
             self.air.to[to].push(frame.to_vec());
         }
+        Ok(())
     }
-    fn receive(&mut self, _now: u64, buf: &mut [u8; MAX_FRAME_LEN]) -> Option<usize> {
+    fn receive(
+        &mut self,
+        _now: u64,
+        buf: &mut [u8; MAX_FRAME_LEN],
+    ) -> Result<Option<usize>, Infallible> {
         let inbox = &mut self.air.to[self.me];
         if inbox.is_empty() {
-            return None;
+            return Ok(None);
         }
         let f = inbox.remove(0);
         buf[..f.len()].copy_from_slice(&f);
-        Some(f.len())
+        Ok(Some(f.len()))
     }
 }
 
 struct Boat {
     cell: Cell,
+}
+
+impl ErrorType for Boat {
+    type Error = Infallible;
 }
 
 impl Vessel for Boat {
@@ -58,17 +72,66 @@ impl Vessel for Boat {
     fn charge(&mut self) -> Option<Charge> {
         None
     }
-    fn command(&mut self, waypoint: Cell) {
+    fn command(&mut self, waypoint: Cell) -> Result<(), Infallible> {
         self.cell = waypoint;
+        Ok(())
+    }
+}
+
+/// A radio whose every transmission is refused with `kind` and whose
+/// receiving fails once, after one good frame.
+struct Refusing {
+    kind: ErrorKind,
+    inbox: Vec<Vec<u8>>,
+    failed_receive: bool,
+}
+
+impl ErrorType for Refusing {
+    type Error = ErrorKind;
+}
+
+impl Radio for Refusing {
+    fn transmit(&mut self, _now: u64, _frame: &[u8]) -> Result<(), ErrorKind> {
+        Err(self.kind)
+    }
+    fn receive(
+        &mut self,
+        _now: u64,
+        buf: &mut [u8; MAX_FRAME_LEN],
+    ) -> Result<Option<usize>, ErrorKind> {
+        if let Some(f) = self.inbox.pop() {
+            buf[..f.len()].copy_from_slice(&f);
+            return Ok(Some(f.len()));
+        }
+        if !self.failed_receive {
+            self.failed_receive = true;
+            return Err(ErrorKind::Link);
+        }
+        Ok(None)
+    }
+}
+
+/// A helm that takes no waypoint.
+struct Stuck(Cell);
+
+impl ErrorType for Stuck {
+    type Error = ErrorKind;
+}
+
+impl Vessel for Stuck {
+    fn position(&mut self) -> Option<Cell> {
+        Some(self.0)
+    }
+    fn charge(&mut self) -> Option<Charge> {
+        None
+    }
+    fn command(&mut self, _waypoint: Cell) -> Result<(), ErrorKind> {
+        Err(ErrorKind::Link)
     }
 }
 
 fn map14() -> Arc<Map> {
-    Arc::from(
-        map_file::load(&map_file::repo_maps_dir().join("ypacarai_14x10"))
-            .unwrap()
-            .map,
-    )
+    Arc::from(common::map14())
 }
 
 fn config(me: u8, model: [u8; 4], map: &Map) -> AgentConfig {
@@ -243,4 +306,57 @@ fn a_boat_that_cannot_place_a_peer_asks_for_its_hello() {
     assert_eq!(a.stats().frames_sent, open_a.stats().frames_sent + 2);
     assert_eq!(b.stats().frames_sent, open_b.stats().frames_sent + 1);
     assert!(a.view().known(1).map(|(s, _)| s) >= Some(18));
+}
+
+#[test]
+fn port_failures_are_counted_and_logged_by_kind_not_swallowed() {
+    let map = map14();
+    // Boat 1's Hello, sealed by a real agent, is the one frame on air.
+    let mut air = Air::default();
+    let mut b = agent(config(1, [0; 4], &map), &map);
+    let mut boat_b = Boat {
+        cell: map.deploy_cells()[1],
+    };
+    b.poll(
+        Timing::lora_default().slot_ms,
+        &mut End {
+            air: &mut air,
+            me: 1,
+        },
+        &mut boat_b,
+    );
+    let hello = air.to[0].remove(0);
+
+    let mut a = agent(config(0, [0; 4], &map), &map);
+    let mut radio = Refusing {
+        kind: ErrorKind::DutyCycle,
+        inbox: vec![hello],
+        failed_receive: false,
+    };
+    let mut helm = Stuck(map.deploy_cells()[0]);
+    let step = Timing::lora_default().step_ms;
+    a.poll(step - 1, &mut radio, &mut helm);
+    let stats = *a.stats();
+    // Step 0: a Hello and three Reports refused, plus the digest; none counted as sent.
+    assert_eq!(stats.frames_sent, 0);
+    assert_eq!(stats.transmit_errors, 5, "{stats:?}");
+    // The frame before the receive error was merged; the error ended that poll's receiving.
+    assert_eq!(stats.frames_accepted, 1);
+    assert_eq!(stats.receive_errors, 1);
+    // The decision was made, and the helm's refusal is counted too.
+    assert_eq!(stats.decisions, 1);
+    assert_eq!(stats.command_errors, 1);
+    let events: Vec<Event> = std::iter::from_fn(|| a.pop_event()).collect();
+    assert!(events.contains(&Event::Radio {
+        step: 0,
+        kind: ErrorKind::DutyCycle
+    }));
+    assert!(events.contains(&Event::Radio {
+        step: 0,
+        kind: ErrorKind::Link
+    }));
+    assert!(events.contains(&Event::Helm {
+        step: 0,
+        kind: ErrorKind::Link
+    }));
 }

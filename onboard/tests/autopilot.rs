@@ -2,17 +2,20 @@
 //! hold and resume, positions to cells (with the border band), charge, and
 //! what goes on the wire (real MAVLink 2 bytes, decoded back by the crate).
 
+mod common;
+
+use common::ardupilot;
 use mavlink::dialects::ardupilotmega::{
     BATTERY_STATUS_DATA, HEARTBEAT_DATA, MavAutopilot, MavFrame, MavMessage, MavType,
 };
 use mavlink::{MavConnection, MavHeader};
-use onboard::agent::{Charge, Vessel};
-use onboard::autopilot::{
+use onboard::boat::autopilot::{
     AutopilotEvent, AutopilotSettings, AutopilotState, Helm, MavlinkVessel, ROVER_GUIDED,
-    autopilot_report, degrees_e7, position_only,
+    degrees_e7, position_only,
 };
+use onboard::core::ports::{Charge, Vessel};
+use onboard::core::world::geo::GeoFrame;
 use onboard::protocol::Cell;
-use onboard::world::geo::GeoFrame;
 
 const AP: MavHeader = MavHeader {
     system_id: 1,
@@ -31,7 +34,7 @@ fn state() -> AutopilotState {
 /// What ArduPilot sends, at `cell`'s centre, in `mode`.
 fn feed(s: &mut AutopilotState, now: u64, mode: u32, cell: Cell) {
     let (lat, lon) = frame().centre(cell);
-    for m in autopilot_report(mode, lat, lon, None, 900_000) {
+    for m in ardupilot(mode, lat, lon, None) {
         s.handle(now, &AP, &m);
     }
 }
@@ -175,7 +178,7 @@ fn only_our_autopilot_counts() {
     assert_eq!(s.position(0), None);
     assert!(s.stats.ignored >= 3);
     let (lat, lon) = frame().centre(Cell::new(2, 2));
-    for m in autopilot_report(ROVER_GUIDED, lat, lon, None, 900_000) {
+    for m in ardupilot(ROVER_GUIDED, lat, lon, None) {
         s.handle(0, &MavHeader { system_id: 2, ..AP }, &m);
     }
     s.update(0);
@@ -191,20 +194,20 @@ fn gnss_noise_at_a_border_does_not_flip_the_cell_and_off_map_is_no_fix() {
     s.update(0);
     assert_eq!(s.position(0), Some(Cell::new(3, 4)));
     // 10 m past the eastern border (band 20 m): still (3, 4).
-    let (lat, lon) = f.to_lat_lon(onboard::world::geo::GridPoint {
+    let (lat, lon) = f.to_lat_lon(onboard::core::world::geo::GridPoint {
         row: 3.5,
         col: 5.0 + 10.0 / 1100.0,
     });
-    for m in autopilot_report(ROVER_GUIDED, lat, lon, None, 900_000) {
+    for m in ardupilot(ROVER_GUIDED, lat, lon, None) {
         s.handle(1, &AP, &m);
     }
     assert_eq!(s.position(1), Some(Cell::new(3, 4)));
     // 30 m past it: (3, 5).
-    let (lat, lon) = f.to_lat_lon(onboard::world::geo::GridPoint {
+    let (lat, lon) = f.to_lat_lon(onboard::core::world::geo::GridPoint {
         row: 3.5,
         col: 5.0 + 30.0 / 1100.0,
     });
-    for m in autopilot_report(ROVER_GUIDED, lat, lon, None, 900_000) {
+    for m in ardupilot(ROVER_GUIDED, lat, lon, None) {
         s.handle(2, &AP, &m);
     }
     assert_eq!(s.position(2), Some(Cell::new(3, 5)));
@@ -268,16 +271,8 @@ fn mavlink_vessel_talks_real_mavlink_over_udp() {
     assert_eq!((h.system_id, h.component_id), (1, 191));
     assert!(matches!(m, MavMessage::HEARTBEAT(_)));
     let (lat, lon) = frame().centre(Cell::new(6, 2));
-    for m in autopilot_report(
-        ROVER_GUIDED,
-        lat,
-        lon,
-        Some(Charge {
-            percent: 80,
-            steps_left: 20,
-        }),
-        900_000,
-    ) {
+    // 80 %, 5 hours left: 20 steps of 15 minutes.
+    for m in ardupilot(ROVER_GUIDED, lat, lon, Some((80, 18_000))) {
         autopilot.send(&AP, &m).unwrap();
     }
     std::thread::sleep(std::time::Duration::from_millis(50));
@@ -290,7 +285,7 @@ fn mavlink_vessel_talks_real_mavlink_over_udp() {
             steps_left: 20
         })
     );
-    vessel.command(Cell::new(6, 3));
+    vessel.command(Cell::new(6, 3)).unwrap();
     let target = loop {
         let (_, m) = autopilot.recv().unwrap();
         if let MavMessage::SET_POSITION_TARGET_GLOBAL_INT(t) = m {
@@ -326,13 +321,13 @@ fn mavlink_vessel_talks_over_a_serial_line() {
     let name = line.name().unwrap();
     let mut vessel = MavlinkVessel::connect(&format!("serial:{name}:57600"), state()).unwrap();
     let (lat, lon) = frame().centre(Cell::new(9, 5));
-    for m in autopilot_report(ROVER_GUIDED, lat, lon, None, 900_000) {
+    for m in ardupilot(ROVER_GUIDED, lat, lon, None) {
         mavlink::write_versioned_msg(&mut uart, mavlink::MavlinkVersion::V2, AP, &m).unwrap();
     }
     std::thread::sleep(std::time::Duration::from_millis(100));
     vessel.service(0);
     assert_eq!(vessel.position(), Some(Cell::new(9, 5)));
-    vessel.command(Cell::new(8, 5));
+    vessel.command(Cell::new(8, 5)).unwrap();
     let mut reader = mavlink::MavlinkReader::new(uart);
     let target = loop {
         let (_, m) = reader
@@ -363,7 +358,7 @@ fn garbage_on_the_link_is_skipped_and_the_next_message_counts() {
     far.send_to(&[0xFD, 9, 0, 0, 7, 1, 1, 0, 0, 0, 1, 2, 3], boat)
         .unwrap();
     let (lat, lon) = frame().centre(Cell::new(4, 4));
-    for m in autopilot_report(ROVER_GUIDED, lat, lon, None, 900_000) {
+    for m in ardupilot(ROVER_GUIDED, lat, lon, None) {
         let mut bytes = Vec::new();
         mavlink::write_versioned_msg(&mut bytes, mavlink::MavlinkVersion::V2, AP, &m).unwrap();
         far.send_to(&bytes, boat).unwrap();

@@ -1,7 +1,11 @@
 //! `boat.toml`: a good file loads; each broken key gets an error naming it,
 //! and `onboard run` refuses it with exit code 2 before doing anything.
 
-use onboard::boat_config::parse;
+mod common;
+
+use std::path::Path;
+
+use onboard::boat::config::{BoatConfig, BoatToml};
 
 const GOOD: &str = r#"
 boat_id = 1
@@ -27,10 +31,35 @@ hub = "127.0.0.1:40000"
 #[test]
 fn a_good_config_loads() {
     let c = parse(GOOD).unwrap();
-    assert_eq!(c.raw.boat_id, 1);
+    assert_eq!(c.boat_id, 1);
     assert_eq!(c.key.0[15], 0x0f);
     assert_eq!(c.launch.len(), 3);
-    assert_eq!(c.raw.epoch, 1);
+    assert_eq!(c.epoch, 1);
+    // Relative paths are the config folder's, never the build machine's.
+    assert_eq!(c.map, Path::new("/etc/lakepatrol/ypacarai_14x10"));
+    assert_eq!(
+        c.model.as_deref(),
+        Some(Path::new("/etc/lakepatrol/models/ddql_n3.onnx"))
+    );
+}
+
+#[test]
+fn the_fleet_key_is_never_printed() {
+    let hex = "000102030405060708090a0b0c0d0e0f";
+    let c = parse(GOOD).unwrap();
+    assert!(!format!("{c:?}").contains(hex), "{c:?}");
+    let file: BoatToml = toml::from_str(GOOD).unwrap();
+    assert!(!format!("{file:?}").contains(hex), "{file:?}");
+    // Nor a malformed one, in the error that names it.
+    let bad = "0001020304050607zz090a0b0c0d0e0f";
+    let e = parse(&GOOD.replacen(hex, bad, 1)).unwrap_err();
+    assert!(e.starts_with("fleet_key") && !e.contains(bad), "{e}");
+}
+
+#[test]
+fn an_empty_map_is_refused_not_resolved() {
+    let e = parse(&GOOD.replacen("map = \"ypacarai_14x10\"", "map = \"\"", 1)).unwrap_err();
+    assert!(e.starts_with("map:"), "{e}");
 }
 
 #[test]
@@ -82,12 +111,23 @@ fn each_broken_key_is_named() {
     assert!(e.contains("fallback"), "{e}");
 }
 
-/// `onboard run` on `text`: its exit code and stderr.
+/// The config's relative paths resolve under a boat's config folder.
+fn parse(text: &str) -> Result<BoatConfig, String> {
+    onboard::boat::config::parse(text, Path::new("/etc/lakepatrol"))
+}
+
+/// `onboard run` on `text` (its map the repository's 14×10): its exit
+/// code and stderr.
 fn run_onboard(name: &str, text: &str) -> (Option<i32>, String) {
     let dir =
         std::env::temp_dir().join(format!("lakepatrol-boatcfg-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("boat.toml");
+    let map = common::maps_dir().join("ypacarai_14x10");
+    let text = text.replace(
+        "map = \"ypacarai_14x10\"",
+        &format!("map = {:?}", map.display().to_string()),
+    );
     std::fs::write(&path, text).unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_onboard"))
         .args(["run", "--config", path.to_str().unwrap()])
@@ -156,7 +196,7 @@ fn a_real_boat_config_loads_with_its_radio_and_autopilot() {
     // 1 % of an hour.
     assert_eq!(radio.duty_budget_us_per_hour, 36_000_000);
     let ap = c.autopilot.unwrap().settings;
-    assert_eq!(ap.guided_mode, onboard::autopilot::ROVER_GUIDED);
+    assert_eq!(ap.guided_mode, onboard::boat::autopilot::ROVER_GUIDED);
     assert_eq!(ap.step_ms, 900_000);
 }
 

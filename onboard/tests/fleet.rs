@@ -2,17 +2,14 @@
 //! newest-wins records, gaps filled from move histories, prediction of
 //! silent peers, suspect and dead thresholds, care when uncertain.
 
-use onboard::capacity::MAX_CELLS;
-use onboard::fleet::{FleetView, PeerStatus, ViewConfig};
-use onboard::map_file;
-use onboard::protocol::{Cell, HISTORY_LEN, Health, Move, Report, Trace};
-use onboard::world::{BoatMark, Map, VisitState};
+mod common;
 
-fn map14() -> Box<Map> {
-    map_file::load(&map_file::repo_maps_dir().join("ypacarai_14x10"))
-        .unwrap()
-        .map
-}
+use onboard::core::capacity::MAX_CELLS;
+use onboard::core::fleet::{FleetView, PeerStatus, ViewConfig};
+use onboard::core::world::{BoatMark, Map, VisitState};
+use onboard::protocol::{Cell, HISTORY_LEN, Health, Move, Report, Trace};
+
+use common::map14;
 
 fn report(step: u8, cell: Cell, history: &[Move]) -> Report {
     let mut h = [Move::Stay; HISTORY_LEN];

@@ -1,8 +1,8 @@
 //! Georeferencing: cell ↔ latitude/longitude, and the tolerance band that
 //! keeps GNSS noise from flipping a boat between cells.
 
+use onboard::core::world::geo::{CellTracker, GeoFrame, GridPoint};
 use onboard::protocol::Cell;
-use onboard::world::geo::{CellTracker, GeoFrame, GridPoint};
 
 /// Roughly Lake Ypacaraí's latitude; the numbers are a test frame, not a survey.
 fn frame(rotation: f64) -> GeoFrame {

@@ -1,16 +1,18 @@
 //! The policy on the boat: shipped models load under the contract, tract
 //! reproduces their golden vectors, and every mismatch is refused by name.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use onboard::golden::{Golden, GoldenError};
-use onboard::map_file;
-use onboard::model::{Expectations, ModelError, TractPolicy};
-use onboard::policy::Policy;
+use onboard::boat::golden::{Golden, GoldenError};
+use onboard::boat::map_file;
+use onboard::boat::model::{Expectations, ModelError, TractPolicy};
+use onboard::core::policy::Policy;
 
 fn models() -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
+    let dir = common::models_dir();
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .expect("models/")
         .map(|e| e.unwrap().path())
@@ -22,7 +24,7 @@ fn models() -> Vec<PathBuf> {
 }
 
 fn model(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../models/{name}.onnx"))
+    common::models_dir().join(format!("{name}.onnx"))
 }
 
 fn onboard(args: &[&str]) -> std::process::Output {
@@ -94,14 +96,14 @@ fn inspect_prints_the_contract_keys_and_shapes() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("state f32 [batch, 3, 3, 14, 10]"), "{text}");
     assert!(text.contains("q f32 [batch, 3, 8]"));
-    for key in onboard::model::REQUIRED_KEYS {
+    for key in onboard::boat::model::REQUIRED_KEYS {
         assert!(text.contains(key), "{key} missing");
     }
 }
 
 #[test]
 fn a_model_for_another_map_or_fleet_is_refused_by_name() {
-    let maps = map_file::repo_maps_dir();
+    let maps = common::maps_dir();
     let map14 = map_file::load(&maps.join("ypacarai_14x10")).unwrap().map;
     let map29 = map_file::load(&maps.join("ypacarai_29x19")).unwrap().map;
     let m = model("ddql_n3");
@@ -142,7 +144,7 @@ fn a_model_for_another_map_or_fleet_is_refused_by_name() {
     let changed = importance.replacen("5.000000000000000000e-01", "6.000000000000000000e-01", 1);
     assert_ne!(changed, importance);
     let other =
-        onboard::world::Map::from_csv(&mask, &changed, map14.deploy_cells(), 1100.0).unwrap();
+        onboard::core::world::Map::from_csv(&mask, &changed, map14.deploy_cells(), 1100.0).unwrap();
     let e = TractPolicy::load(
         &m,
         Some(Expectations {
@@ -215,8 +217,12 @@ fn golden_files_are_parsed_strictly() {
     ));
 }
 
+/// Plumbing, not agreement: tract writes the file and the same tract reads
+/// it back (the cross-machine check, aarch64 against x86_64, is in the test
+/// command; agreement with PyTorch and ONNX Runtime is in the tests above
+/// and below).
 #[test]
-fn write_golden_gives_a_file_this_build_reproduces_exactly() {
+fn write_golden_round_trips_through_verify_model() {
     let m = model("dueling_n3");
     let written = tmp("dueling_n3.tract.golden");
     let out = onboard(&[

@@ -2,26 +2,23 @@
 //! missing, corrupt or mismatched model, or a network failing on a step,
 //! hands the decision to the core's fallback instead of stopping the boat.
 
-use std::path::{Path, PathBuf};
+mod common;
 
-use onboard::baseline::{LawnMower, deconflict, greedy_moves};
-use onboard::map_file;
-use onboard::model::{Expectations, ModelError, TractPolicy};
-use onboard::pilot::{self, Decision, FallbackKind, Pilot, PilotError, Situation};
-use onboard::policy::{Policy, QRow};
+use std::path::PathBuf;
+
+use onboard::boat::model::{Expectations, ModelError, TractPolicy, load_pilot};
+use onboard::core::baseline::{LawnMower, deconflict, greedy_moves};
+use onboard::core::pilot::{Decision, FallbackKind, Pilot, PilotError, Situation};
+use onboard::core::policy::{Policy, QRow};
+use onboard::core::world::observation::{View, observation_len, write_observation};
+use onboard::core::world::{BoatMark, Map, VisitState};
 use onboard::protocol::{Cell, Move};
-use onboard::world::observation::{View, observation_len, write_observation};
-use onboard::world::{BoatMark, Map, VisitState};
 
 fn model(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../models/{name}.onnx"))
+    common::models_dir().join(format!("{name}.onnx"))
 }
 
-fn map14() -> Box<Map> {
-    map_file::load(&map_file::repo_maps_dir().join("ypacarai_14x10"))
-        .unwrap()
-        .map
-}
+use common::map14;
 
 /// Three boats on their deploy cells, some history of visits, step 7.
 fn scene(map: &Map) -> (VisitState, Vec<BoatMark>) {
@@ -56,7 +53,7 @@ fn a_refused_model_gives_a_fallback_pilot_and_the_reason() {
         }),
     ];
     for (path, agents, is_reason) in cases {
-        let (mut p, error) = pilot::load(
+        let (mut p, error) = load_pilot(
             &path,
             Expectations { map: &map, agents },
             FallbackKind::Greedy,
@@ -99,7 +96,7 @@ fn a_usable_model_decides_through_the_network_and_the_conflict_rule() {
     };
     let one = observation_len(&map);
     for (name, per_boat) in [("ddql_n3", false), ("idql_n3", true)] {
-        let (mut p, error) = pilot::load(&model(name), expect, FallbackKind::LawnMower);
+        let (mut p, error) = load_pilot(&model(name), expect, FallbackKind::LawnMower);
         assert!(error.is_none(), "{error:?}");
         assert_eq!(p.scratch_len(&map), if per_boat { 3 * one } else { one });
         let s = Situation {

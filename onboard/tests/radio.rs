@@ -3,10 +3,10 @@
 
 use std::collections::VecDeque;
 
-use onboard::agent::Radio;
+use onboard::core::ports::{Error as _, ErrorKind, Radio};
+use onboard::core::radio::{DutyCycle, UartError, UartModem};
 use onboard::protocol::MAX_FRAME_LEN;
 use onboard::protocol::lora::LoraParams;
-use onboard::radio::{DutyCycle, UartModem};
 
 /// One direction of a serial line: what is written can be read back.
 #[derive(Default)]
@@ -84,17 +84,17 @@ fn frames_cross_the_serial_line_intact_with_zeros_inside() {
         &[1, 2, 3, 4, 5, 6, 7, 8],
     ];
     for f in frames {
-        tx.transmit(0, f);
+        tx.transmit(0, f).unwrap();
     }
     assert_eq!(tx.stats.sent, 3);
     // The modem's far side hands the bytes to the other boat's UART.
     let mut rx = UartModem::new(tx.into_inner(), DutyCycle::eu868(LoraParams::eu868(9)));
     let mut buf = [0u8; MAX_FRAME_LEN];
     for f in frames {
-        let n = rx.receive(0, &mut buf).expect("a frame");
+        let n = rx.receive(0, &mut buf).unwrap().expect("a frame");
         assert_eq!(&buf[..n], f);
     }
-    assert_eq!(rx.receive(0, &mut buf), None);
+    assert_eq!(rx.receive(0, &mut buf).unwrap(), None);
     assert_eq!(rx.stats.received, 3);
 }
 
@@ -111,7 +111,7 @@ fn line_noise_and_overlong_runs_are_dropped_and_the_next_frame_is_read() {
     line.bytes.extend(&wire[..n]);
     let mut rx = UartModem::new(line, DutyCycle::eu868(LoraParams::eu868(9)));
     let mut buf = [0u8; MAX_FRAME_LEN];
-    let got = rx.receive(0, &mut buf).expect("the good frame");
+    let got = rx.receive(0, &mut buf).unwrap().expect("the good frame");
     assert_eq!(&buf[..got], &[9, 8, 7]);
     assert_eq!(rx.stats.bad_framing, 1);
     assert_eq!(rx.stats.overflowed, 300, "{:?}", rx.stats);
@@ -127,7 +127,10 @@ fn a_failing_line_is_counted_not_fatal() {
         },
         DutyCycle::eu868(LoraParams::eu868(9)),
     );
-    m.transmit(0, &[1, 2, 3]);
+    // The line's own error comes back, wrapped, as a link failure.
+    let e = m.transmit(0, &[1, 2, 3]).unwrap_err();
+    assert!(matches!(e, UartError::Io(_)), "{e:?}");
+    assert_eq!(e.kind(), ErrorKind::Link);
     assert_eq!((m.stats.sent, m.stats.write_errors), (0, 1));
 }
 
@@ -135,14 +138,19 @@ fn a_failing_line_is_counted_not_fatal() {
 fn the_governor_keeps_one_percent_in_any_hour() {
     // SF12: 16 bytes are 1.319 s on air; 36 s per hour allows 27 of them.
     let mut m = UartModem::new(Line::default(), DutyCycle::eu868(LoraParams::eu868(12)));
+    let mut refused = 0;
     for k in 0..40u64 {
-        m.transmit(k * 10_000, &[7u8; 16]);
+        if let Err(e) = m.transmit(k * 10_000, &[7u8; 16]) {
+            assert_eq!(e.kind(), ErrorKind::DutyCycle);
+            refused += 1;
+        }
     }
+    assert_eq!(refused, 13);
     assert_eq!(m.stats.sent, 27);
     assert_eq!(m.stats.refused_duty_cycle, 13);
     let used = m.governor().used_us(399_999);
     assert!(used <= 36_000_000, "{used}");
     // An hour after the first frame, budget comes back.
-    m.transmit(3_600_000, &[7u8; 16]);
+    m.transmit(3_600_000, &[7u8; 16]).unwrap();
     assert_eq!(m.stats.sent, 28);
 }

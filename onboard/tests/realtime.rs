@@ -5,17 +5,20 @@
 //! boat; a peer's frame written into the line is heard; the autopilot is
 //! commanded; the process exits 0 when the mission ends.
 
+mod common;
+
 use std::io::{Read, Write};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use common::ardupilot;
 use mavlink::MavConnection;
 use mavlink::dialects::ardupilotmega::MavMessage;
-use onboard::autopilot::{ROVER_GUIDED, autopilot_report};
-use onboard::map_file;
+use onboard::boat::autopilot::ROVER_GUIDED;
+use onboard::boat::map_file;
+use onboard::core::world::geo::GeoFrame;
 use onboard::protocol::{
     FleetKey, Hello, MAX_FRAME_LEN, Message, PROTOCOL_VERSION, Receiver, Transmitter, serial,
 };
-use onboard::world::geo::GeoFrame;
 use serialport::{SerialPort, TTYPort};
 
 const KEY: [u8; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
@@ -30,7 +33,7 @@ fn onboard_run_on_a_uart_modem_and_a_mavlink_autopilot() {
     let ap_port = probe.local_addr().unwrap().port();
     drop(probe);
     let autopilot = mavlink::connect::<MavMessage>(&format!("udpin:127.0.0.1:{ap_port}")).unwrap();
-    let maps = map_file::repo_maps_dir().join("ypacarai_14x10");
+    let maps = common::maps_dir().join("ypacarai_14x10");
     let map = map_file::load(&maps).unwrap().map;
     let steps = 4u64;
     let step_ms = 2_000u64;
@@ -144,7 +147,7 @@ origin = [{}, {}]
                 component_id: 1,
                 sequence: 0,
             };
-            for m in autopilot_report(ROVER_GUIDED, lat, lon, None, step_ms) {
+            for m in ardupilot(ROVER_GUIDED, lat, lon, None) {
                 ap.send(&header, &m).unwrap();
             }
         }

@@ -5,13 +5,13 @@
 use embedded_hal_mock::eh1::delay::NoopDelay;
 use embedded_hal_mock::eh1::digital::{Mock as Pin, State, Transaction as PinT};
 use embedded_hal_mock::eh1::spi::{Mock as Spi, Transaction as SpiT};
-use onboard::agent::Radio;
-use onboard::protocol::MAX_FRAME_LEN;
-use onboard::protocol::lora::LoraParams;
-use onboard::radio::RadioSettings;
-use onboard::radio::sx126x::{
+use onboard::core::ports::{Error as _, ErrorKind, Radio};
+use onboard::core::radio::RadioSettings;
+use onboard::core::radio::sx126x::{
     BUSY_TIMEOUT_US, REINIT_EVERY_MS, Sx126x, Sx126xError, frequency_register,
 };
+use onboard::protocol::MAX_FRAME_LEN;
+use onboard::protocol::lora::LoraParams;
 
 fn settings() -> RadioSettings {
     RadioSettings::new(868_100_000, LoraParams::eu868(9), 14, None, 1.0).unwrap()
@@ -148,9 +148,9 @@ fn a_frame_goes_out_and_txdone_returns_to_receive() {
     e.transmit_and_txdone(&frame);
     let mut radio = e.radio();
     radio.init().unwrap();
-    radio.transmit(1_000, &frame);
+    radio.transmit(1_000, &frame).unwrap();
     let mut buf = [0u8; MAX_FRAME_LEN];
-    assert_eq!(radio.receive(1_300, &mut buf), None);
+    assert_eq!(radio.receive(1_300, &mut buf).unwrap(), None);
     assert_eq!(radio.stats.sent, 1);
     done(radio);
 }
@@ -179,10 +179,10 @@ fn a_received_frame_is_read_from_the_buffer_and_a_crc_error_is_dropped() {
     let mut radio = e.radio();
     radio.init().unwrap();
     let mut buf = [0u8; MAX_FRAME_LEN];
-    assert_eq!(radio.receive(0, &mut buf), None);
-    assert_eq!(radio.receive(1, &mut buf), Some(4));
+    assert_eq!(radio.receive(0, &mut buf).unwrap(), None);
+    assert_eq!(radio.receive(1, &mut buf).unwrap(), Some(4));
     assert_eq!(&buf[..4], &[9, 8, 7, 6]);
-    assert_eq!(radio.receive(2, &mut buf), None);
+    assert_eq!(radio.receive(2, &mut buf).unwrap(), None);
     assert_eq!(radio.stats.received, 1);
     assert_eq!(radio.stats.crc_errors, 1);
     done(radio);
@@ -196,11 +196,12 @@ fn a_radio_stuck_busy_is_an_error_not_a_hang() {
     let polls = (BUSY_TIMEOUT_US / 10 + 1) as usize;
     e.busy = vec![PinT::get(State::High); polls];
     let mut radio = e.radio();
-    assert_eq!(radio.init(), Err(Sx126xError::Busy));
-    // Not initialised: sends nothing, hears nothing, counts the attempt.
-    radio.transmit(0, &[1, 2, 3]);
+    assert!(matches!(radio.init(), Err(Sx126xError::Busy)));
+    // Not initialised: sends nothing (and says so), hears nothing, counts the attempt.
+    let e = radio.transmit(0, &[1, 2, 3]).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::NotReady);
     let mut buf = [0u8; MAX_FRAME_LEN];
-    assert_eq!(radio.receive(0, &mut buf), None);
+    assert_eq!(radio.receive(0, &mut buf).unwrap(), None);
     assert_eq!(radio.stats.errors, 1);
     done(radio);
 }
@@ -222,10 +223,11 @@ fn the_duty_cycle_governor_holds_frames_back() {
         tight,
     );
     radio.init().unwrap();
-    radio.transmit(0, &frame);
+    radio.transmit(0, &frame).unwrap();
     let mut buf = [0u8; MAX_FRAME_LEN];
-    assert_eq!(radio.receive(500, &mut buf), None);
-    radio.transmit(3_000, &frame);
+    assert_eq!(radio.receive(500, &mut buf).unwrap(), None);
+    let refused = radio.transmit(3_000, &frame).unwrap_err();
+    assert!(matches!(refused, Sx126xError::DutyCycle), "{refused:?}");
     assert_eq!(radio.stats.sent, 1);
     assert_eq!(radio.stats.refused_duty_cycle, 1);
     done(radio);
@@ -264,11 +266,17 @@ fn a_radio_that_hangs_mid_mission_is_reinitialised() {
     let mut radio = e.radio();
     radio.init().unwrap();
     let mut buf = [0u8; MAX_FRAME_LEN];
-    assert_eq!(radio.receive(1_000, &mut buf), None);
+    // The hang is reported, as a timeout, to the caller.
+    let hang = radio.receive(1_000, &mut buf).unwrap_err();
+    assert!(matches!(hang, Sx126xError::Busy), "{hang:?}");
+    assert_eq!(hang.kind(), ErrorKind::Timeout);
     assert_eq!(radio.stats.errors, 1);
     // Down: nothing touches the radio until the retry is due.
-    assert_eq!(radio.receive(2_000, &mut buf), None);
-    assert_eq!(radio.receive(1_000 + REINIT_EVERY_MS, &mut buf), None);
+    assert_eq!(radio.receive(2_000, &mut buf).unwrap(), None);
+    assert_eq!(
+        radio.receive(1_000 + REINIT_EVERY_MS, &mut buf).unwrap(),
+        None
+    );
     assert_eq!(radio.stats.reinits, 1);
     done(radio);
 }

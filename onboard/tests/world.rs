@@ -1,24 +1,22 @@
 //! The lake world of the core: map loading and validation, visit rules,
 //! the observation image value by value, paths and the baselines.
 
-use onboard::baseline::{LawnMower, deconflict, greedy_moves};
-use onboard::map_file;
-use onboard::world::map::GridKind;
-use onboard::world::observation::{
+mod common;
+
+use onboard::boat::map_file;
+use onboard::core::baseline::{LawnMower, deconflict, greedy_moves};
+use onboard::core::world::map::GridKind;
+use onboard::core::world::observation::{
     AGENT_COLOURS, DEAD_COLOUR, LAND_COLOUR, OTHER_BOAT_COLOUR, SHARED_ENCODING, View,
     observation_len, write_observation,
 };
-use onboard::world::path::{distances_to, first_step};
-use onboard::world::reward::{arrival_reward, mean_weighted_idleness, travel_reward};
-use onboard::world::visits::DEPLETION_VISITS;
-use onboard::world::{BoatMark, Map, MapError, VisitState};
+use onboard::core::world::path::{distances_to, first_step};
+use onboard::core::world::reward::{arrival_reward, mean_weighted_idleness, travel_reward};
+use onboard::core::world::visits::DEPLETION_VISITS;
+use onboard::core::world::{BoatMark, Map, MapError, VisitState};
 use protocol::{Cell, Move};
 
-fn map14() -> Box<Map> {
-    map_file::load(&map_file::repo_maps_dir().join("ypacarai_14x10"))
-        .expect("14x10 map loads")
-        .map
-}
+use common::map14;
 
 /// A 4×5 lake: land border, water inside except (2,2).
 const SMALL_MASK: &str = "0,0,0,0,0\n0,1,1,1,0\n0,1,0,1,0\n0,0,0,0,0\n";
@@ -45,7 +43,7 @@ mod maps {
             ("ypacarai_29x19_alt", 29, 19, 213),
             ("ypacarai_58x38", 58, 38, 827),
         ] {
-            let f = map_file::load(&map_file::repo_maps_dir().join(name)).unwrap();
+            let f = map_file::load(&common::maps_dir().join(name)).unwrap();
             assert_eq!(f.name, name);
             assert_eq!(
                 (f.map.rows(), f.map.cols(), f.map.water_count()),
@@ -58,14 +56,14 @@ mod maps {
     #[test]
     fn fingerprint_depends_on_grids_only() {
         let a = map14();
-        let b = map_file::load(&map_file::repo_maps_dir().join("ypacarai_14x10"))
+        let b = map_file::load(&common::maps_dir().join("ypacarai_14x10"))
             .unwrap()
             .map;
         assert_eq!(a.fingerprint(), b.fingerprint());
-        let alt = map_file::load(&map_file::repo_maps_dir().join("ypacarai_29x19_alt"))
+        let alt = map_file::load(&common::maps_dir().join("ypacarai_29x19_alt"))
             .unwrap()
             .map;
-        let base = map_file::load(&map_file::repo_maps_dir().join("ypacarai_29x19"))
+        let base = map_file::load(&common::maps_dir().join("ypacarai_29x19"))
             .unwrap()
             .map;
         assert_ne!(alt.fingerprint(), base.fingerprint());
@@ -408,7 +406,7 @@ mod paths_and_baselines {
     #[test]
     fn path_goes_around_land() {
         let map = small();
-        let mut dist = [0u16; onboard::capacity::MAX_CELLS];
+        let mut dist = [0u16; onboard::core::capacity::MAX_CELLS];
         distances_to(&map, Cell::new(2, 1), &mut dist);
         // (1,3) → (2,1): (1,3)→(1,2)→(2,1) is 2 steps (diagonal past the land cell).
         assert_eq!(dist[map.index(Cell::new(1, 3)).unwrap()], 2);

@@ -339,7 +339,9 @@ def test_trunk_choice_is_checked(tmp_path):
         make_net(tiny(tmp_path, trunk="field", conv_layers=0), (3, 14, 10))
 
 
-def test_baseline_evaluation_matches_firmware_sim(tmp_path):
+def test_binding_passes_evaluation_arguments_through_to_firmware_sim(tmp_path):
+    # Plumbing: both sides run firmware_sim's evaluation; this checks that the
+    # binding hands map, fleet, policy, episodes and seed through unchanged.
     py = _env.evaluate_baseline(MAP, 3, "lawnmower", episodes=10, seed=2)
     out = subprocess.run([firmware_sim(), "evaluate", "--map", MAP, "--agents", "3", "--policy", "lawnmower",
                           "--episodes", "10", "--seed", "2", "--json"], check=True, capture_output=True).stdout

@@ -1,0 +1,208 @@
+//! Reward retention against frame loss (`firmware_sim sweep`): the same
+//! missions on a perfect channel and on lossy ones, seed for seed, and the
+//! mean reward of each loss over the perfect channel's.
+//!
+//! The loss is i.i.d., or bursty with the same mean: a Gilbert–Elliott
+//! link that loses every frame in its bad state, leaves it with
+//! probability [`BURST_LEAVE`] per frame (bursts of 3 on average) and
+//! enters it with the probability that makes the stationary loss,
+//! `enter / (enter + leave)`, the one asked for.
+
+use std::fmt::Write as _;
+
+use crate::mission::MissionReport;
+
+/// The bad state's exit probability per frame: bursts of 1 / 0.333… = 3.
+pub const BURST_LEAVE: f64 = 1.0 / 3.0;
+
+/// How frames are lost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LossKind {
+    Iid,
+    Burst,
+}
+
+impl LossKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            LossKind::Iid => "iid",
+            LossKind::Burst => "burst",
+        }
+    }
+}
+
+/// The channel (as `--channel` spells it) that loses `loss` of the frames
+/// in the way of `kind`; loss 0 is the perfect channel.
+pub fn channel_for(kind: LossKind, loss: f64) -> String {
+    if loss == 0.0 {
+        return "perfect".into();
+    }
+    match kind {
+        LossKind::Iid => format!("loss:{loss}"),
+        LossKind::Burst => {
+            let enter = loss * BURST_LEAVE / (1.0 - loss);
+            format!("burst:{enter}:{BURST_LEAVE}")
+        }
+    }
+}
+
+/// One mission of the sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepRow {
+    pub kind: LossKind,
+    pub loss: f64,
+    pub seed: u64,
+    pub reward: f32,
+    /// The same seed on the perfect channel.
+    pub perfect_reward: f32,
+    pub collisions: u32,
+    pub stale_view_collisions: u32,
+    pub movement_failure_collisions: u32,
+    pub view_divergence: f64,
+}
+
+/// One point of the curve: a loss rate over all seeds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepPoint {
+    pub kind: LossKind,
+    pub loss: f64,
+    pub mean_reward: f64,
+    /// Mean reward over the perfect channel's mean reward.
+    pub retention: f64,
+    pub collisions: u32,
+    pub stale_view_collisions: u32,
+}
+
+/// A whole sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sweep {
+    pub perfect_mean: f64,
+    pub rows: Vec<SweepRow>,
+    pub points: Vec<SweepPoint>,
+}
+
+/// Runs the sweep: `mission(channel, seed)` for seeds `0..seeds` on the
+/// perfect channel once, then for every kind and loss (loss 0 reuses the
+/// perfect runs). Loss rates must be in [0, 1).
+pub fn run(
+    kinds: &[LossKind],
+    losses: &[f64],
+    seeds: u64,
+    mut mission: impl FnMut(&str, u64) -> Result<MissionReport, String>,
+) -> Result<Sweep, String> {
+    if let Some(bad) = losses.iter().find(|p| !(0.0..1.0).contains(*p)) {
+        return Err(format!("--losses: each in [0, 1), got {bad}"));
+    }
+    if seeds == 0 {
+        return Err("--seeds: at least 1".into());
+    }
+    let perfect = (0..seeds)
+        .map(|seed| mission("perfect", seed))
+        .collect::<Result<Vec<_>, _>>()?;
+    let perfect_mean = mean(perfect.iter().map(|r| f64::from(r.reward)));
+    let mut rows = Vec::new();
+    let mut points = Vec::new();
+    for &kind in kinds {
+        for &loss in losses {
+            let channel = channel_for(kind, loss);
+            let first = rows.len();
+            for (seed, reference) in (0..seeds).zip(&perfect) {
+                let r = if loss == 0.0 {
+                    reference.clone()
+                } else {
+                    mission(&channel, seed)?
+                };
+                rows.push(SweepRow {
+                    kind,
+                    loss,
+                    seed,
+                    reward: r.reward,
+                    perfect_reward: reference.reward,
+                    collisions: r.collisions,
+                    stale_view_collisions: r.collisions_stale_view,
+                    movement_failure_collisions: r.collisions_movement_failure,
+                    view_divergence: r.view_divergence,
+                });
+            }
+            let these = &rows[first..];
+            let mean_reward = mean(these.iter().map(|r| f64::from(r.reward)));
+            points.push(SweepPoint {
+                kind,
+                loss,
+                mean_reward,
+                retention: if perfect_mean.abs() > f64::EPSILON {
+                    mean_reward / perfect_mean
+                } else {
+                    0.0
+                },
+                collisions: these.iter().map(|r| r.collisions).sum(),
+                stale_view_collisions: these.iter().map(|r| r.stale_view_collisions).sum(),
+            });
+        }
+    }
+    Ok(Sweep {
+        perfect_mean,
+        rows,
+        points,
+    })
+}
+
+fn mean(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    sum / n.max(1) as f64
+}
+
+impl Sweep {
+    /// `sweep.csv`: one line per mission.
+    pub fn csv(&self) -> String {
+        let mut out = String::from(
+            "kind,loss,seed,reward,perfect_reward,collisions,stale_view_collisions,movement_failure_collisions,view_divergence\n",
+        );
+        for r in &self.rows {
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{},{},{},{}",
+                r.kind.name(),
+                r.loss,
+                r.seed,
+                r.reward,
+                r.perfect_reward,
+                r.collisions,
+                r.stale_view_collisions,
+                r.movement_failure_collisions,
+                r.view_divergence
+            );
+        }
+        out
+    }
+
+    /// The table the command prints: one line per point.
+    pub fn table(&self) -> String {
+        let mut out = String::from("kind   loss  mean_reward  retention  collisions  stale_view\n");
+        for p in &self.points {
+            let _ = writeln!(
+                out,
+                "{:<5}  {:>4.2}  {:>11.2}  {:>9.3}  {:>10}  {:>10}",
+                p.kind.name(),
+                p.loss,
+                p.mean_reward,
+                p.retention,
+                p.collisions,
+                p.stale_view_collisions
+            );
+        }
+        out
+    }
+
+    /// Retention against loss, one series per kind (for the plot).
+    pub fn series(&self) -> Vec<(String, Vec<(f64, f64)>)> {
+        let mut out: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+        for p in &self.points {
+            match out.iter_mut().find(|(k, _)| k == p.kind.name()) {
+                Some((_, points)) => points.push((p.loss, p.retention)),
+                None => out.push((p.kind.name().to_string(), vec![(p.loss, p.retention)])),
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,84 @@
+//! The `onboard` binary: a thin clap front end over the library.
+//!
+//! Each subcommand turns its flags into validated values, does its work and
+//! prints one clear sentence on failure. Exit codes: 0 success, 1 a model
+//! that fails verification, 2 invalid input (bad flags, key, frame, file).
+
+mod frame;
+mod log;
+mod model;
+mod run;
+#[cfg(feature = "sim-hub")]
+mod sim_hub;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "onboard",
+    version,
+    about = "lakepatrol boat agent and field tools"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Decode or encode captured radio frames.
+    #[command(subcommand)]
+    Frame(frame::FrameCommand),
+    /// Run the boat's agent on the links of a boat.toml.
+    Run {
+        #[arg(long)]
+        config: PathBuf,
+    },
+    /// Print a model's metadata and shapes (after checking the contract).
+    Inspect { model: PathBuf },
+    /// Recompute a model's golden vectors; exit 0 only if every runtime
+    /// reproduces them within the tolerance with the same greedy actions.
+    VerifyModel {
+        model: PathBuf,
+        /// Default: the model's path with the `.golden` extension.
+        #[arg(long)]
+        golden: Option<PathBuf>,
+        /// tract, ort (ONNX Runtime, `ort` feature, library from ORT_DYLIB_PATH)
+        /// or all = every runtime this build has.
+        #[arg(long, default_value = "all")]
+        runtime: String,
+        /// Also write a golden file with the same inputs and this build's
+        /// tract outputs (to check another machine's build against this one).
+        #[arg(long, value_name = "FILE")]
+        write_golden: Option<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Frame(cmd) => frame::run(cmd),
+        Command::Inspect { model } => model::inspect(&model),
+        Command::Run { config } => run::run(&config),
+        Command::VerifyModel {
+            model,
+            golden,
+            runtime,
+            write_golden,
+        } => match model::verify(&model, golden, &runtime, write_golden) {
+            Ok(true) => Ok(()),
+            Ok(false) => return ExitCode::from(1),
+            Err(e) => Err(e),
+        },
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("onboard: {message}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! `onboard run --config boat.toml`: the agent on its links. The radio and
+//! clock are a real link on the system clock (`udp`, `uart-modem`,
+//! `sx126x`), or, in a simulator mission, the hub ([`super::sim_hub`]);
+//! the position, battery and helm are the autopilot's (MAVLink) or the
+//! hub's.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use onboard::boat::autopilot::{AutopilotState, MavlinkVessel};
+use onboard::boat::config::{self as boat_config, BoatConfig, LinkToml};
+use onboard::boat::map_file;
+use onboard::boat::model::Expectations;
+use onboard::core::agent::{Agent, AgentConfig};
+use onboard::core::pilot::Pilot;
+use onboard::core::ports::Radio;
+use onboard::core::world::Map;
+
+use super::log::log_events;
+
+/// This boot's epoch: above the one in `epoch_file` (written before the
+/// first frame), or the configured one.
+fn boot_epoch(cfg: &BoatConfig) -> Result<u16, String> {
+    let Some(path) = &cfg.epoch_file else {
+        return Ok(cfg.epoch);
+    };
+    let last: u16 = match std::fs::read_to_string(path) {
+        Ok(text) => text.trim().parse().map_err(|_| {
+            format!(
+                "epoch_file {}: {:?} is not an epoch",
+                path.display(),
+                text.trim()
+            )
+        })?,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => 0,
+        Err(e) => return Err(format!("epoch_file {}: {e}", path.display())),
+    };
+    let epoch = last
+        .checked_add(1)
+        .ok_or("epoch_file: all 65 536 epochs are used; re-key the fleet")?
+        .max(cfg.epoch);
+    std::fs::write(path, epoch.to_string())
+        .map_err(|e| format!("epoch_file {}: {e}", path.display()))?;
+    Ok(epoch)
+}
+
+pub fn run(config: &Path) -> Result<(), String> {
+    let cfg = boat_config::load(config)?;
+    let id = cfg.boat_id;
+    let file = map_file::load(&cfg.map).map_err(|e| e.to_string())?;
+    let geo = boat_config::geo_frame(&cfg, file.geo, f64::from(file.map.cell_size_m()))?;
+    let map: Arc<Map> = Arc::from(file.map);
+    // The autopilot first: a wrong endpoint or a map not on Earth is a
+    // configuration error, before the model is even loaded.
+    let autopilot = match &cfg.autopilot {
+        None => None,
+        Some(link) => {
+            let frame = geo.ok_or(
+                "geo: the autopilot speaks latitude/longitude; put the map on Earth with [geo] origin = [lat, lon] in boat.toml or map.toml",
+            )?;
+            let state = AutopilotState::new(link.settings, frame, map.rows(), map.cols());
+            Some(MavlinkVessel::connect(&link.endpoint, state)?)
+        }
+    };
+    let agents = usize::from(cfg.fleet_size);
+    let (pilot, fingerprint) = match &cfg.model {
+        Some(path) => {
+            let (pilot, error) = onboard::boat::model::load_pilot(
+                path,
+                Expectations { map: &map, agents },
+                cfg.fallback,
+            );
+            if let Some(e) = error {
+                eprintln!(
+                    "onboard: boat {id}: MODEL REFUSED, patrolling on the {} fallback: {e}",
+                    cfg.fallback.name()
+                );
+            }
+            (pilot, onboard::boat::model::short_fingerprint(path))
+        }
+        None => {
+            eprintln!(
+                "onboard: boat {id}: no model configured, patrolling on the {} fallback",
+                cfg.fallback.name()
+            );
+            (Pilot::fallback_only(cfg.fallback), [0; 4])
+        }
+    };
+    let epoch = boot_epoch(&cfg)?;
+    let scratch = vec![0.0f32; pilot.scratch_len(&map)];
+    let agent_config = AgentConfig {
+        me: id,
+        fleet_size: cfg.fleet_size,
+        fleet_id: cfg.fleet_id,
+        key: cfg.key.clone(),
+        epoch,
+        timing: cfg.timing,
+        mission_steps: cfg.mission_steps,
+        view: cfg.view,
+        model_fingerprint: fingerprint,
+        launch: if cfg.join {
+            heapless::Vec::new()
+        } else {
+            cfg.launch.clone()
+        },
+    };
+    let agent = Agent::new(agent_config, map.clone(), pilot, scratch, cfg.mission_steps)
+        .map_err(|e| format!("boat {id}: {e}"))?;
+    let radio_settings = cfg.radio;
+    match (&cfg.link, autopilot) {
+        #[cfg(feature = "sim-hub")]
+        (LinkToml::SimHub { hub }, autopilot) => {
+            super::sim_hub::run(agent, hub, &cfg, epoch, autopilot)
+        }
+        #[cfg(not(feature = "sim-hub"))]
+        (LinkToml::SimHub { .. }, _) => Err(
+            "link: kind = \"sim-hub\" is the simulator's hub; this boat build has none (build onboard with --features sim-hub)".into(),
+        ),
+        (_, None) => Err("autopilot: a real link needs an [autopilot]".into()),
+        (LinkToml::Udp { bind, peers }, Some(vessel)) => {
+            let radio = onboard::boat::links::UdpRadio::open(bind, peers)?;
+            run_realtime(agent, radio, vessel, &cfg)
+        }
+        (LinkToml::UartModem { device, baud }, Some(vessel)) => {
+            let settings = radio_settings.ok_or("radio: missing")?;
+            let radio = onboard::boat::links::open_uart_modem(device, *baud, &settings)?;
+            run_realtime(agent, radio, vessel, &cfg)
+        }
+        (
+            LinkToml::Sx126x {
+                spi,
+                gpio_chip,
+                busy_line,
+                dio1_line,
+                reset_line,
+            },
+            Some(vessel),
+        ) => {
+            let settings = radio_settings.ok_or("radio: missing")?;
+            let radio = onboard::boat::links::open_sx126x(
+                spi,
+                gpio_chip,
+                [*busy_line, *dio1_line, *reset_line],
+                settings,
+            )?;
+            run_realtime(agent, radio, vessel, &cfg)
+        }
+    }
+}
+
+/// The system clock, ms since the Unix epoch (the boats' shared clock:
+/// GNSS-disciplined on a deployed boat).
+fn wall_ms() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as u64)
+}
+
+/// How often the real-time loop looks at the radio and the autopilot.
+const TICK: Duration = Duration::from_millis(20);
+
+/// The agent on a real radio and the autopilot, on the system clock,
+/// until the mission ends.
+fn run_realtime<P, S, M>(
+    mut agent: Agent<P, S, M>,
+    mut radio: impl Radio,
+    mut vessel: MavlinkVessel,
+    cfg: &BoatConfig,
+) -> Result<(), String>
+where
+    P: onboard::core::policy::Policy,
+    S: AsMut<[f32]>,
+    M: core::ops::Deref<Target = Map>,
+{
+    let id = cfg.boat_id;
+    let t = cfg.timing;
+    let now = wall_ms();
+    let end = t.t0_ms + u64::from(cfg.mission_steps) * t.step_ms;
+    if now >= end {
+        return Err(format!(
+            "timing.t0_ms: the mission ({} steps from {} ms) ended at {end} ms, before now ({now} ms)",
+            cfg.mission_steps, t.t0_ms
+        ));
+    }
+    if cfg.join || now > t.t0_ms + t.step_ms {
+        eprintln!("onboard: boat {id}: joining the mission under way at {now} ms");
+        agent.join_at(now);
+    }
+    loop {
+        let now = wall_ms();
+        vessel.service(now);
+        let next = agent.poll(now, &mut radio, &mut vessel);
+        log_events(id, &mut agent, &mut vessel);
+        if next.is_none() {
+            eprintln!(
+                "onboard: boat {id}: mission over; the autopilot keeps the last waypoint ({:?})",
+                vessel.state.waypoint()
+            );
+            return Ok(());
+        }
+        std::thread::sleep(TICK);
+    }
+}

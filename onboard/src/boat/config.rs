@@ -1,0 +1,408 @@
+//! `boat.toml`: everything `onboard run` needs, validated with errors that
+//! name the key. Callers see only the validated [`BoatConfig`]; the file's
+//! form ([`BoatToml`]) is for writing configs (the simulator's missions).
+//! Relative paths (`map`, `model`, `epoch_file`) are relative to the
+//! folder of the `boat.toml` that names them.
+
+use std::path::{Path, PathBuf};
+
+use protocol::{Cell, FleetKey};
+use serde::{Deserialize, Serialize};
+
+use crate::boat::autopilot::AutopilotSettings;
+use crate::core::agent::Timing;
+use crate::core::capacity::MAX_BOATS;
+use crate::core::fleet::ViewConfig;
+use crate::core::pilot::FallbackKind;
+use crate::core::radio::RadioSettings;
+use crate::core::world::geo::GeoFrame;
+
+/// The fleet key as written: 32 hex digits. Never printed (its `Debug`
+/// is redacted, like [`FleetKey`]'s).
+#[derive(Clone, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(transparent)]
+pub struct KeyHex(pub String);
+
+impl std::fmt::Debug for KeyHex {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("KeyHex(<redacted>)")
+    }
+}
+
+/// The file as written.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoatToml {
+    pub boat_id: u8,
+    pub fleet_size: u8,
+    pub fleet_id: u8,
+    pub fleet_key: KeyHex,
+    /// This boot's epoch; `epoch_file` (if set) keeps it across reboots.
+    #[serde(default = "one")]
+    pub epoch: u16,
+    #[serde(default)]
+    pub epoch_file: Option<PathBuf>,
+    /// The map folder.
+    pub map: PathBuf,
+    /// The exported policy; absent: patrol on the fallback.
+    #[serde(default)]
+    pub model: Option<PathBuf>,
+    /// `lawnmower` or `greedy`.
+    #[serde(default = "lawnmower")]
+    pub fallback: String,
+    pub mission_steps: u32,
+    /// The launch plan: one `[row, col]` per boat (optional).
+    #[serde(default)]
+    pub launch: Vec<[u8; 2]>,
+    /// Join a mission under way (after a reboot) instead of starting at step 0.
+    #[serde(default)]
+    pub join: bool,
+    pub timing: Timing,
+    pub link: LinkToml,
+    /// The autopilot (absent: the `sim-hub` link is the position source).
+    #[serde(default)]
+    pub autopilot: Option<AutopilotToml>,
+    /// Where the map lies on Earth, when `map.toml` has no `[geo]`.
+    #[serde(default)]
+    pub geo: Option<GeoToml>,
+    /// The LoRa settings of a real radio (and of its duty-cycle governor).
+    #[serde(default)]
+    pub radio: Option<RadioToml>,
+}
+
+fn one() -> u16 {
+    1
+}
+
+fn lawnmower() -> String {
+    "lawnmower".into()
+}
+
+/// How the boat reaches its radio, clock and sensors.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum LinkToml {
+    /// The simulator's hub over UDP: it is the radio, the clock and the
+    /// position and battery source (`docs/fleet.md`, loopback missions).
+    SimHub { hub: String },
+    /// Frames as UDP datagrams (a Wi-Fi or Ethernet bench fleet): sent to
+    /// every address in `peers`, received on `bind`. The clock is the
+    /// system clock.
+    Udp { bind: String, peers: Vec<String> },
+    /// A LoRa modem on a serial port (Ebyte E22 / RN2483 class in
+    /// transparent mode), frames COBS-framed.
+    UartModem { device: PathBuf, baud: u32 },
+    /// An SX1262 on SPI (`/dev/spidevB.C`) with BUSY, DIO1 and RESET on
+    /// lines of a GPIO chip (`/dev/gpiochipN`).
+    Sx126x {
+        spi: PathBuf,
+        gpio_chip: PathBuf,
+        busy_line: u32,
+        dio1_line: u32,
+        reset_line: u32,
+    },
+}
+
+/// `[autopilot]`: MAVLink 2 to ArduPilot.
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AutopilotToml {
+    /// `udpin:ADDR:PORT`, `udpout:ADDR:PORT` or `serial:DEVICE:BAUD`.
+    pub endpoint: String,
+    #[serde(default)]
+    pub system_id: Option<u8>,
+    #[serde(default)]
+    pub target_system: Option<u8>,
+    #[serde(default)]
+    pub guided_mode: Option<u32>,
+    #[serde(default)]
+    pub lost_after_ms: Option<u64>,
+    #[serde(default)]
+    pub border_band_m: Option<f64>,
+    #[serde(default)]
+    pub full_battery_steps: Option<u32>,
+}
+
+/// `[geo]`: the latitude/longitude of the north-west corner of cell (0, 0)
+/// and the bearing of the grid's rows (as in `map.toml`).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GeoToml {
+    pub origin: [f64; 2],
+    #[serde(default)]
+    pub rotation_deg: f64,
+}
+
+/// `[radio]`: what the radio is set to.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RadioToml {
+    pub frequency_hz: u32,
+    pub spreading_factor: u8,
+    #[serde(default = "bw125")]
+    pub bandwidth_hz: u32,
+    /// 4/(4 + coding_rate).
+    #[serde(default = "cr1")]
+    pub coding_rate: u8,
+    pub power_dbm: i8,
+    #[serde(default = "preamble8")]
+    pub preamble_symbols: u16,
+    /// The TCXO supply on DIO3 in millivolts (SX126x modules with one).
+    #[serde(default)]
+    pub tcxo_mv: Option<u16>,
+    /// The regional duty-cycle limit in percent (EU868 g1: 1).
+    #[serde(default = "one_percent")]
+    pub duty_cycle_percent: f64,
+}
+
+fn bw125() -> u32 {
+    125_000
+}
+fn cr1() -> u8 {
+    1
+}
+fn preamble8() -> u16 {
+    8
+}
+fn one_percent() -> f64 {
+    1.0
+}
+
+/// Where the autopilot is and how to talk to it, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AutopilotLink {
+    pub endpoint: String,
+    pub settings: AutopilotSettings,
+}
+
+/// A validated configuration: every value checked, every path resolved.
+#[derive(Debug, Clone)]
+pub struct BoatConfig {
+    pub boat_id: u8,
+    pub fleet_size: u8,
+    pub fleet_id: u8,
+    pub key: FleetKey,
+    /// The configured epoch (the floor of this boot's, with `epoch_file`).
+    pub epoch: u16,
+    pub epoch_file: Option<PathBuf>,
+    pub map: PathBuf,
+    /// The exported policy; `None`: patrol on the fallback.
+    pub model: Option<PathBuf>,
+    pub fallback: FallbackKind,
+    pub mission_steps: u32,
+    /// One cell per boat, or empty (no launch plan).
+    pub launch: heapless::Vec<Cell, MAX_BOATS>,
+    /// Join a mission under way instead of starting at step 0.
+    pub join: bool,
+    pub timing: Timing,
+    pub link: LinkToml,
+    pub view: ViewConfig,
+    /// The autopilot, when there is one.
+    pub autopilot: Option<AutopilotLink>,
+    /// `[geo]` of `boat.toml`, checked (see [`geo_frame`]).
+    geo: Option<GeoToml>,
+    /// The radio's settings, validated (real radio links).
+    pub radio: Option<RadioSettings>,
+}
+
+/// Reads and validates `path`; the error names the file and the key.
+pub fn load(path: &Path) -> Result<BoatConfig, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let base = path.parent().unwrap_or(Path::new(""));
+    parse(&text, base).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// A TOML error as one sentence naming the key (`key: what, line N`).
+fn named(text: &str, e: &toml::de::Error) -> String {
+    let message = e.message().trim().to_string();
+    let Some(span) = e.span() else {
+        return message;
+    };
+    let line_no = text[..span.start.min(text.len())].matches('\n').count() + 1;
+    let line = text.lines().nth(line_no - 1).unwrap_or("");
+    match line.split_once('=') {
+        Some((key, _)) if !key.trim().is_empty() => {
+            format!("{}: {message} (line {line_no})", key.trim())
+        }
+        _ => format!("{message} (line {line_no}: {})", line.trim()),
+    }
+}
+
+/// Validates the text of a `boat.toml` whose relative paths are relative
+/// to `base` (its folder).
+pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
+    let raw: BoatToml = toml::from_str(text).map_err(|e| named(text, &e))?;
+    // The key is never echoed, even when it is malformed.
+    let bytes =
+        hex::decode(&raw.fleet_key.0).map_err(|_| "fleet_key: not hex digits".to_string())?;
+    let key: [u8; 16] = bytes
+        .try_into()
+        .map_err(|_| "fleet_key: must be 16 bytes (32 hex digits)".to_string())?;
+    if raw.fleet_size == 0 || usize::from(raw.fleet_size) > MAX_BOATS {
+        return Err(format!("fleet_size: {} is not in 1..=8", raw.fleet_size));
+    }
+    if raw.boat_id >= raw.fleet_size {
+        return Err(format!(
+            "boat_id: {} is not below fleet_size {}",
+            raw.boat_id, raw.fleet_size
+        ));
+    }
+    let fallback = match raw.fallback.as_str() {
+        "lawnmower" => FallbackKind::LawnMower,
+        "greedy" => FallbackKind::Greedy,
+        other => return Err(format!("fallback: {other:?} is not lawnmower or greedy")),
+    };
+    if !raw.launch.is_empty() && raw.launch.len() != usize::from(raw.fleet_size) {
+        return Err(format!(
+            "launch: {} cells for a fleet of {}",
+            raw.launch.len(),
+            raw.fleet_size
+        ));
+    }
+    let launch = raw
+        .launch
+        .iter()
+        .map(|&[row, col]| Cell::new(row, col))
+        .collect();
+    let timing = raw.timing;
+    if !timing.fits(usize::from(raw.fleet_size)) {
+        return Err(
+            "timing: the slots (slot_ms × fleet_size × (repeats + digests)) must end by deadline_ms, inside step_ms"
+                .into(),
+        );
+    }
+    if raw.mission_steps == 0 {
+        return Err("mission_steps: must be at least 1".into());
+    }
+    let autopilot = raw.autopilot.as_ref().map(|a| {
+        let d = AutopilotSettings::default();
+        AutopilotLink {
+            endpoint: a.endpoint.clone(),
+            settings: AutopilotSettings {
+                system_id: a.system_id.unwrap_or(d.system_id),
+                target_system: a.target_system,
+                guided_mode: a.guided_mode.unwrap_or(d.guided_mode),
+                lost_after_ms: a.lost_after_ms.unwrap_or(d.lost_after_ms),
+                border_band_m: a.border_band_m.unwrap_or(d.border_band_m),
+                full_battery_steps: a.full_battery_steps.unwrap_or(d.full_battery_steps),
+                step_ms: timing.step_ms,
+                ..d
+            },
+        }
+    });
+    if let Some(AutopilotLink { settings: a, .. }) = &autopilot {
+        if a.lost_after_ms == 0 {
+            return Err("autopilot.lost_after_ms: must be above 0".into());
+        }
+        if !(a.border_band_m.is_finite() && a.border_band_m >= 0.0) {
+            return Err("autopilot.border_band_m: must be a distance ≥ 0".into());
+        }
+        if a.full_battery_steps == 0 {
+            return Err("autopilot.full_battery_steps: must be at least 1".into());
+        }
+    }
+    let real_radio = matches!(
+        raw.link,
+        LinkToml::UartModem { .. } | LinkToml::Sx126x { .. }
+    );
+    let radio = match (&raw.radio, real_radio) {
+        (Some(r), _) => Some(radio_settings(r)?),
+        (None, true) => {
+            return Err("radio: a uart-modem or sx126x link needs a [radio] table (frequency_hz, spreading_factor, power_dbm)".into());
+        }
+        (None, false) => None,
+    };
+    let real_link = !matches!(raw.link, LinkToml::SimHub { .. });
+    if real_link && timing.t0_ms == 0 {
+        return Err(
+            "timing.t0_ms: a boat on a real link needs the mission's start (Unix milliseconds, the same on every boat)"
+                .into(),
+        );
+    }
+    if real_link && autopilot.is_none() {
+        return Err(
+            "autopilot: a boat on a real link needs its autopilot (an [autopilot] table with endpoint)"
+                .into(),
+        );
+    }
+    if let Some(g) = &raw.geo {
+        // The cell size comes from the map; any positive one checks the rest.
+        if GeoFrame::new(g.origin[0], g.origin[1], g.rotation_deg, 1.0).is_none() {
+            return Err(format!(
+                "geo: origin {:?} / rotation_deg {} is not a valid position and bearing",
+                g.origin, g.rotation_deg
+            ));
+        }
+    }
+    if raw.map.as_os_str().is_empty() {
+        return Err("map: empty; name the map folder".into());
+    }
+    let resolve = |p: &Path| base.join(p);
+    Ok(BoatConfig {
+        boat_id: raw.boat_id,
+        fleet_size: raw.fleet_size,
+        fleet_id: raw.fleet_id,
+        key: FleetKey(key),
+        epoch: raw.epoch,
+        epoch_file: raw.epoch_file.as_deref().map(resolve),
+        map: resolve(&raw.map),
+        model: raw.model.as_deref().map(resolve),
+        fallback,
+        mission_steps: raw.mission_steps,
+        launch,
+        join: raw.join,
+        timing,
+        link: raw.link,
+        view: ViewConfig::default(),
+        autopilot,
+        geo: raw.geo,
+        radio,
+    })
+}
+
+/// The map's place on Earth: `boat.toml`'s `[geo]` or `map.toml`'s; both
+/// present must agree.
+pub fn geo_frame(
+    cfg: &BoatConfig,
+    map_geo: Option<GeoFrame>,
+    cell_size_m: f64,
+) -> Result<Option<GeoFrame>, String> {
+    let ours = match &cfg.geo {
+        None => None,
+        Some(g) => Some(
+            GeoFrame::new(g.origin[0], g.origin[1], g.rotation_deg, cell_size_m)
+                .ok_or_else(|| format!("geo: origin {:?} is not valid", g.origin))?,
+        ),
+    };
+    match (ours, map_geo) {
+        (Some(a), Some(b)) if a != b => Err(format!(
+            "geo: boat.toml puts the map at {:?} (rotation {}°), map.toml at {:?} (rotation {}°); keep one",
+            [a.origin_lat, a.origin_lon],
+            a.rotation_deg,
+            [b.origin_lat, b.origin_lon],
+            b.rotation_deg
+        )),
+        (a, b) => Ok(a.or(b)),
+    }
+}
+
+/// `[radio]` validated; the error names the key.
+fn radio_settings(r: &RadioToml) -> Result<RadioSettings, String> {
+    let lora = protocol::lora::LoraParams {
+        spreading_factor: r.spreading_factor,
+        bandwidth_hz: r.bandwidth_hz,
+        coding_rate: r.coding_rate,
+        preamble_symbols: r.preamble_symbols,
+        explicit_header: true,
+        crc: true,
+    };
+    RadioSettings::new(
+        r.frequency_hz,
+        lora,
+        r.power_dbm,
+        r.tcxo_mv,
+        r.duty_cycle_percent,
+    )
+    .map_err(|e| format!("radio.{e}"))
+}

@@ -1,0 +1,30 @@
+//! The boat's std parts: what a Linux boat (a Raspberry Pi) adds to the
+//! [`core`](crate::core).
+//!
+//! May use: `std`, files, sockets, threads, the heap, and the crates of the
+//! features below. May not: define rules the simulator or the core must
+//! share (those live in the core), or hold simulator or development code
+//! outside the `sim-hub` feature. Each feature is what a deployment picks:
+//!
+//! | module | feature | what |
+//! | --- | --- | --- |
+//! | [`map_file`], [`config`] | `std` | map folders and `boat.toml`, validated |
+//! | [`model`], [`golden`] | `tract` | the exported network under tract; golden vectors |
+//! | [`ort_runtime`] | `ort` | ONNX Runtime, the reference runtime of `verify-model` |
+//! | [`autopilot`] | `mavlink` | MAVLink 2 to ArduPilot: the boat's [`Vessel`](crate::core::ports::Vessel) |
+//! | [`links`] | `linux-hal` | UDP, a serial LoRa modem, an SX126x on spidev + GPIO |
+//! | [`sim_link`] | `sim-hub` | the simulator hub's datagrams (loopback missions only) |
+
+pub mod autopilot;
+pub mod config;
+#[cfg(feature = "tract")]
+pub mod golden;
+#[cfg(feature = "linux-hal")]
+pub mod links;
+pub mod map_file;
+#[cfg(feature = "tract")]
+pub mod model;
+#[cfg(feature = "ort")]
+pub mod ort_runtime;
+#[cfg(feature = "sim-hub")]
+pub mod sim_link;

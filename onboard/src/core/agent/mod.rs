@@ -1,0 +1,600 @@
+//! The boat's agent, sans-IO: driven like smoltcp, it never reads a clock,
+//! a socket or a sensor itself. The caller passes the time and the
+//! [`Radio`] and [`Vessel`] in ([`Agent::poll`]) and is told when to call
+//! next, so the simulator drives it deterministically on simulated time and
+//! the boat binary drives it for real.
+//!
+//! Step `k` starts at `t0 + k·T` (a shared clock: GNSS time at sea). In it
+//! the boat (docs/fleet.md):
+//! 1. at the start, reads its position and charge;
+//! 2. in its own slots (by id, so the fleet never collides with itself on
+//!    air), sends its Report (or its Farewell, when the battery is empty),
+//!    and a Hello at boot, every [`HELLO_EVERY`] steps, and at once when
+//!    a peer's frames cannot be placed or a peer asks (docs/fleet.md);
+//! 3. at the deadline — never waiting on the radio — builds the situation
+//!    from its [`FleetView`], lets its [`Pilot`] decide every boat's move
+//!    (the shared network's heads and the one conflict rule, avoiding cells
+//!    a silent peer may reach) and commands its own next waypoint.
+//!
+//! Frames are merged whenever the agent is polled.
+
+mod config;
+mod report;
+mod timing;
+
+pub use config::{AgentConfig, ConfigError};
+pub use report::{Event, HelloField, Rejected, Stats};
+pub use timing::Timing;
+
+use protocol::{
+    Cell, Error as WireError, Farewell, FarewellReason, FrameView, HISTORY_LEN, Health, Hello,
+    MAX_FRAME_LEN, Message, Move, PROTOCOL_VERSION, Receiver, Report, Trace, Transmitter,
+    nearest_step,
+};
+
+use crate::core::capacity::{MAX_BOATS, MAX_CELLS};
+use crate::core::fleet::{FleetView, PeerStatus};
+use crate::core::pilot::{Avoid, Decision, Pilot, Situation};
+use crate::core::policy::Policy;
+use crate::core::ports::{Charge, Error as _, Radio, Vessel};
+use crate::core::world::{BoatMark, Map, VisitState};
+
+/// A Hello goes out at boot and then every this many steps.
+pub const HELLO_EVERY: u32 = 10;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    Sense,
+    Transmit(u32),
+    Decide,
+}
+
+/// What this boat knows of itself.
+#[derive(Debug, Clone, Copy)]
+struct Own {
+    cell: Option<Cell>,
+    charge: Option<Charge>,
+    history: [Move; HISTORY_LEN],
+    dead_at: Option<u32>,
+    fallback: bool,
+    hello_sent: bool,
+    /// The step of our last Hello on air.
+    last_hello: Option<u32>,
+}
+
+/// One boat's agent: its view of the fleet, its pilot, its radio state.
+pub struct Agent<P, S, M> {
+    config: AgentConfig,
+    map: M,
+    view: FleetView,
+    pilot: Pilot<P>,
+    scratch: S,
+    tx: Transmitter,
+    rx: Receiver,
+    own: Own,
+    step: u32,
+    /// The first step this boot acts in.
+    boot_step: u32,
+    phase: Phase,
+    /// Silence statuses at the last decision (for edge-triggered events).
+    last_status: [PeerStatus; MAX_BOATS],
+    /// The joint decision of the last step and the situation it saw.
+    last_moves: [Move; MAX_BOATS],
+    last_marks: [BoatMark; MAX_BOATS],
+    decision_visits: VisitState,
+    blocked: [bool; MAX_CELLS],
+    /// The boot epoch each peer last announced.
+    peer_epochs: [Option<u16>; MAX_BOATS],
+    stats: Stats,
+    events: heapless::Deque<Event, 32>,
+    finished: bool,
+}
+
+impl<P, S, M> core::fmt::Debug for Agent<P, S, M> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Agent")
+            .field("me", &self.config.me)
+            .field("step", &self.step)
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
+}
+
+fn hello_field(h: &Hello, config: &AgentConfig, map: &Map) -> Option<HelloField> {
+    if h.protocol_version != PROTOCOL_VERSION {
+        Some(HelloField::ProtocolVersion)
+    } else if h.fleet_id != config.fleet_id {
+        Some(HelloField::Fleet)
+    } else if h.map_fingerprint != map.short_fingerprint() {
+        Some(HelloField::Map)
+    } else if h.model_fingerprint != config.model_fingerprint {
+        Some(HelloField::Model)
+    } else {
+        None
+    }
+}
+
+impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, M> {
+    /// An agent for `config` on `map` (a `&'static Map` on bare metal, an
+    /// `Arc<Map>` on std), deciding with `pilot`, using `scratch` (at least
+    /// `pilot.scratch_len(map)` values) for the observation.
+    pub fn new(
+        config: AgentConfig,
+        map: M,
+        pilot: Pilot<P>,
+        scratch: S,
+        max_idleness: u32,
+    ) -> Result<Self, ConfigError> {
+        let n = usize::from(config.fleet_size);
+        if n == 0 || n > MAX_BOATS || config.me >= config.fleet_size {
+            return Err(ConfigError::Fleet {
+                me: config.me,
+                fleet_size: config.fleet_size,
+            });
+        }
+        if !config.timing.fits(n) {
+            return Err(ConfigError::Timing);
+        }
+        if let Some(agents) = pilot.network_agents()
+            && agents != n
+        {
+            return Err(ConfigError::PilotFleet {
+                pilot: agents,
+                fleet: n,
+            });
+        }
+        if !config.launch.is_empty()
+            && (config.launch.len() != n || config.launch.iter().any(|&c| !map.is_water(c)))
+        {
+            return Err(ConfigError::Launch);
+        }
+        let tx = Transmitter::new(config.key.clone(), config.fleet_id, config.me, config.epoch)
+            .map_err(|_| ConfigError::Fleet {
+                me: config.me,
+                fleet_size: config.fleet_size,
+            })?;
+        let rx = Receiver::new(config.key.clone(), config.fleet_id, config.fleet_size);
+        let mut view = FleetView::new(usize::from(config.me), n, max_idleness, config.view);
+        for (boat, &cell) in config.launch.iter().enumerate() {
+            view.record_position(&map, boat, 0, cell);
+        }
+        Ok(Agent {
+            map,
+            view,
+            pilot,
+            scratch,
+            tx,
+            rx,
+            own: Own {
+                cell: None,
+                charge: None,
+                history: [Move::Stay; HISTORY_LEN],
+                dead_at: None,
+                fallback: false,
+                hello_sent: false,
+                last_hello: None,
+            },
+            step: 0,
+            boot_step: 0,
+            phase: Phase::Sense,
+            last_status: [PeerStatus::Unknown; MAX_BOATS],
+            last_moves: [Move::Stay; MAX_BOATS],
+            last_marks: [BoatMark {
+                cell: Cell::new(u8::MAX, u8::MAX),
+                dead: true,
+            }; MAX_BOATS],
+            decision_visits: VisitState::new(max_idleness),
+            blocked: [false; MAX_CELLS],
+            peer_epochs: [None; MAX_BOATS],
+            stats: Stats::default(),
+            events: heapless::Deque::new(),
+            finished: false,
+            config,
+        })
+    }
+
+    /// Joins a mission already under way (after a reboot): the first step
+    /// this agent will act in is the one containing `now_ms`.
+    pub fn join_at(&mut self, now_ms: u64) {
+        let t = &self.config.timing;
+        let k = now_ms.saturating_sub(t.t0_ms) / t.step_ms;
+        self.step = u32::try_from(k).unwrap_or(u32::MAX);
+        self.boot_step = self.step;
+        self.phase = Phase::Sense;
+    }
+
+    pub fn view(&self) -> &FleetView {
+        &self.view
+    }
+
+    pub fn stats(&self) -> &Stats {
+        &self.stats
+    }
+
+    /// The oldest event not yet taken.
+    pub fn pop_event(&mut self) -> Option<Event> {
+        self.events.pop_front()
+    }
+
+    /// The joint decision of the last step and the fleet as this boat saw
+    /// it then (for the simulator's divergence and collision reports).
+    pub fn last_decision(&self) -> (&[Move], &[BoatMark]) {
+        let n = self.view.fleet_size();
+        (&self.last_moves[..n], &self.last_marks[..n])
+    }
+
+    /// Whether the mission is over for this boat (all steps, or dead).
+    pub fn finished(&self) -> bool {
+        self.finished
+    }
+
+    fn event(&mut self, e: Event) {
+        if self.events.is_full() {
+            self.events.pop_front();
+        }
+        // Not full after the pop.
+        let _ = self.events.push_back(e);
+    }
+
+    fn phase_time(&self) -> u64 {
+        let t = &self.config.timing;
+        let start = t.step_start(self.step);
+        let n = u64::from(self.config.fleet_size);
+        match self.phase {
+            Phase::Sense => start,
+            Phase::Transmit(r) => {
+                start + t.slot_ms * (u64::from(self.config.me) + u64::from(r) * n)
+            }
+            Phase::Decide => start + t.deadline_ms,
+        }
+    }
+
+    /// Runs everything due by `now_ms`: merges received frames, then the
+    /// phases of the step whose time has come. Returns when to poll next
+    /// (`None`: the mission is over for this boat).
+    pub fn poll(
+        &mut self,
+        now_ms: u64,
+        radio: &mut impl Radio,
+        vessel: &mut impl Vessel,
+    ) -> Option<u64> {
+        self.receive_all(now_ms, radio);
+        while !self.finished && self.phase_time() <= now_ms {
+            match self.phase {
+                Phase::Sense => {
+                    self.sense(vessel);
+                    self.phase = Phase::Transmit(0);
+                }
+                Phase::Transmit(r) => {
+                    self.transmit(now_ms, radio);
+                    self.phase = if r + 1 < self.config.timing.rounds() {
+                        Phase::Transmit(r + 1)
+                    } else {
+                        Phase::Decide
+                    };
+                }
+                Phase::Decide => {
+                    // Frames received up to the deadline count.
+                    self.receive_all(now_ms, radio);
+                    self.decide(vessel);
+                    self.step += 1;
+                    self.phase = Phase::Sense;
+                    if self.step >= self.config.mission_steps
+                        || self.own.dead_at.is_some_and(|d| d < self.step)
+                    {
+                        self.finished = true;
+                    }
+                }
+            }
+        }
+        (!self.finished).then(|| self.phase_time())
+    }
+
+    fn receive_all(&mut self, now_ms: u64, radio: &mut impl Radio) {
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        loop {
+            match radio.receive(now_ms, &mut buf) {
+                Ok(Some(len)) => self.handle_frame(&buf[..len.min(MAX_FRAME_LEN)]),
+                Ok(None) => break,
+                Err(e) => {
+                    // What arrived before stays merged; the rest waits
+                    // for the next poll.
+                    self.stats.receive_errors += 1;
+                    self.event(Event::Radio {
+                        step: self.step,
+                        kind: e.kind(),
+                    });
+                    break;
+                }
+            }
+        }
+    }
+
+    fn handle_frame(&mut self, bytes: &[u8]) {
+        // A frame of our own id never reaches the window: an echo or a replay.
+        if FrameView::new_checked(bytes).is_ok_and(|f| f.sender() == self.config.me) {
+            self.stats.rejected.own += 1;
+            return;
+        }
+        let frame = match self.rx.open(bytes) {
+            Ok(f) => f,
+            Err(e) => {
+                self.stats.rejected.count(e);
+                if e == WireError::DecodeNoSequenceContext {
+                    // A fleet boat in range that we never heard a long
+                    // frame of (out of range while it sent them): it
+                    // cannot place ours either, most likely. Our Hello
+                    // gives it our context and, off schedule, asks for its own.
+                    self.ask_for_context();
+                }
+                return;
+            }
+        };
+        let sender = frame.header.sender;
+        let boat = usize::from(sender);
+        if self.view.is_uncooperative(boat) {
+            self.stats.rejected.uncooperative += 1;
+            return;
+        }
+        self.stats.frames_accepted += 1;
+        let map = &*self.map;
+        match frame.message {
+            Message::Report(r) => {
+                if let Some(step) = nearest_step(r.step, self.step) {
+                    self.view
+                        .merge_report(map, boat, frame.header.seq, step, &r);
+                }
+            }
+            Message::Farewell(f) => {
+                if let Some(step) = nearest_step(f.step, self.step) {
+                    self.view.merge_farewell(map, boat, step, f.cell);
+                    self.event(Event::PeerFarewell { peer: sender, step });
+                }
+            }
+            Message::Hello(h) => {
+                if let Some(what) = hello_field(&h, &self.config, map) {
+                    self.view.mark_uncooperative(boat);
+                    self.event(Event::HelloMismatch { peer: sender, what });
+                } else if self.peer_epochs[boat].is_some_and(|e| e != h.boot_epoch)
+                    || self.peer_epochs[boat].is_none() && self.step > 0
+                {
+                    // A peer (re)joined: answer with our Hello at our next
+                    // slot, so it can rebuild our short sequence numbers.
+                    self.own.hello_sent = false;
+                } else if !self.step.is_multiple_of(HELLO_EVERY) {
+                    // A known peer's Hello off schedule: it cannot place
+                    // our frames (it asks for our context).
+                    self.ask_for_context();
+                }
+                self.peer_epochs[boat] = Some(h.boot_epoch);
+            }
+            Message::VisitDigest(d) => {
+                if let Some(step) = nearest_step(d.step, self.step) {
+                    let raised = self.view.merge_digest(map, step, &d);
+                    self.stats.digest_cells_raised += raised as u32;
+                }
+            }
+        }
+    }
+
+    fn sense(&mut self, vessel: &mut impl Vessel) {
+        let k = self.step;
+        let fix = vessel.position();
+        if fix.is_none() {
+            self.event(Event::NoFix { step: k });
+        }
+        let previous = self.own.cell;
+        let cell = fix.or(previous);
+        if let Some(c) = cell {
+            let executed = previous
+                .and_then(|p| Move::between(p, c))
+                .unwrap_or(Move::Stay);
+            if k > 0 {
+                self.own.history.rotate_right(1);
+                self.own.history[0] = executed;
+            }
+            self.own.cell = Some(c);
+            self.view
+                .record_position(&self.map, usize::from(self.config.me), k, c);
+        }
+        self.own.charge = vessel.charge();
+        if self.own.dead_at.is_none() && self.own.charge.is_some_and(|c| c.steps_left == 0) {
+            self.own.dead_at = Some(k);
+            self.view.mark_dead(usize::from(self.config.me), k);
+            self.event(Event::BatteryEmpty { step: k });
+        }
+    }
+
+    fn health(&self) -> Health {
+        match (self.own.dead_at, self.own.charge) {
+            (Some(_), _) => Health::Dead,
+            (None, Some(c)) if c.steps_left <= 1 => Health::Dying,
+            (None, Some(c)) if c.percent < 25 => Health::LowBattery,
+            _ => Health::Active,
+        }
+    }
+
+    /// Sends our Hello at our next slot, unless one went out this step or
+    /// the last (a request answered by a request stops there).
+    fn ask_for_context(&mut self) {
+        if self
+            .own
+            .last_hello
+            .is_none_or(|h| self.step.saturating_sub(h) > 1)
+        {
+            self.own.hello_sent = false;
+        }
+    }
+
+    fn send(&mut self, now_ms: u64, radio: &mut impl Radio, message: &Message, long: bool) {
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        match self.tx.seal_as(message, long, &mut buf) {
+            Ok(len) => match radio.transmit(now_ms, &buf[..len]) {
+                Ok(()) => {
+                    self.stats.frames_sent += 1;
+                    self.stats.bytes_sent += len as u32;
+                }
+                Err(e) => {
+                    self.stats.transmit_errors += 1;
+                    self.event(Event::Radio {
+                        step: self.step,
+                        kind: e.kind(),
+                    });
+                }
+            },
+            Err(_) => self.event(Event::SendFailed { step: self.step }),
+        }
+    }
+
+    fn transmit(&mut self, now_ms: u64, radio: &mut impl Radio) {
+        let k = self.step;
+        let Some(cell) = self.own.cell else {
+            return;
+        };
+        let first_slot = matches!(self.phase, Phase::Transmit(0));
+        if let Phase::Transmit(r) = self.phase
+            && r >= self.config.timing.repeats
+        {
+            // The digest round: one chunk, cycling over the map by step.
+            if self.own.dead_at.is_none() {
+                let chunks = FleetView::digest_chunks(&self.map).max(1);
+                let chunk = self.view.digest_chunk(&self.map, k, k as usize % chunks);
+                self.send(now_ms, radio, &Message::VisitDigest(chunk), false);
+            }
+            return;
+        }
+        if first_slot && (!self.own.hello_sent || k.is_multiple_of(HELLO_EVERY)) {
+            let hello = Message::Hello(Hello {
+                protocol_version: PROTOCOL_VERSION,
+                fleet_id: self.config.fleet_id,
+                boot_epoch: self.tx.epoch(),
+                model_fingerprint: self.config.model_fingerprint,
+                map_fingerprint: self.map.short_fingerprint(),
+            });
+            self.send(now_ms, radio, &hello, true);
+            self.own.hello_sent = true;
+            self.own.last_hello = Some(k);
+        }
+        let message = match self.own.dead_at {
+            Some(d) if d == k => Message::Farewell(Farewell {
+                step: k as u8,
+                cell,
+                reason: FarewellReason::BatteryEmpty,
+            }),
+            Some(_) => return,
+            None => Message::Report(Report {
+                step: k as u8,
+                cell,
+                battery: self.own.charge.map_or(100, |c| c.percent),
+                trace: Trace {
+                    health: self.health(),
+                    fallback: self.own.fallback,
+                    // Reports precede the step's decision: no commitment yet.
+                    next: Move::Stay,
+                    history: self.own.history,
+                },
+            }),
+        };
+        // For the first steps after boot the first copy goes in the long
+        // form (19 bytes, not 16): a peer that missed every long frame so
+        // far could not place our short sequence numbers until our next Hello.
+        let long = first_slot && k < self.boot_step + HELLO_EVERY;
+        self.send(now_ms, radio, &message, long);
+    }
+
+    fn decide(&mut self, vessel: &mut impl Vessel) {
+        let k = self.step;
+        let me = usize::from(self.config.me);
+        let n = self.view.fleet_size();
+        if self.own.dead_at.is_some() || k >= self.config.mission_steps {
+            return;
+        }
+        let Some(cell) = self.own.cell else {
+            return;
+        };
+        let mut silent = false;
+        for boat in 0..n {
+            let status = self.view.status(boat, k);
+            let was = self.last_status[boat];
+            let peer = boat as u8;
+            match status {
+                PeerStatus::Silent(_) => silent = true,
+                PeerStatus::Suspect(_) => {
+                    silent = true;
+                    if !matches!(was, PeerStatus::Suspect(_)) {
+                        self.event(Event::PeerSuspect { peer, step: k });
+                    }
+                }
+                PeerStatus::Dead if !matches!(was, PeerStatus::Dead) && boat != me => {
+                    let announced = self.view.record(boat).is_some_and(|r| r.1 == Health::Dead)
+                        || self.view.farewell(boat).is_some();
+                    if !announced {
+                        self.event(Event::PeerPresumedDead { peer, step: k });
+                    }
+                }
+                _ => {}
+            }
+            self.last_status[boat] = status;
+        }
+        let map = &*self.map;
+        let mut marks = [BoatMark {
+            cell: Cell::new(u8::MAX, u8::MAX),
+            dead: true,
+        }; MAX_BOATS];
+        self.view
+            .situation(map, k, &mut marks, &mut self.decision_visits);
+        let careful = self.view.uncertain_cells(map, k, &mut self.blocked);
+        let avoid = if careful {
+            Some(Avoid {
+                boat: me,
+                cells: &self.blocked,
+            })
+        } else {
+            None
+        };
+        let situation = Situation {
+            map,
+            visits: &self.decision_visits,
+            t: k,
+            boats: &marks[..n],
+            avoid,
+        };
+        let mut moves = [Move::Stay; MAX_BOATS];
+        let decision = self
+            .pilot
+            .decide(&situation, self.scratch.as_mut(), &mut moves[..n]);
+        self.stats.decisions += 1;
+        if silent {
+            self.stats.decisions_with_silent_peers += 1;
+        }
+        if careful {
+            self.stats.careful_decisions += 1;
+        }
+        match decision {
+            Decision::Network => {
+                self.stats.network_decisions += 1;
+                self.own.fallback = false;
+            }
+            Decision::Fallback(_) => {
+                self.stats.fallback_decisions += 1;
+                self.own.fallback = true;
+            }
+            Decision::NetworkFailed { .. } => {
+                self.stats.fallback_decisions += 1;
+                self.own.fallback = true;
+                self.event(Event::NetworkFailed { step: k });
+            }
+        }
+        self.view.record_plan(k, &moves[..n]);
+        self.last_moves = moves;
+        self.last_marks = marks;
+        let waypoint = self.map.target(cell, moves[me]).unwrap_or(cell);
+        if let Err(e) = vessel.command(waypoint) {
+            self.stats.command_errors += 1;
+            self.event(Event::Helm {
+                step: k,
+                kind: e.kind(),
+            });
+        }
+    }
+}
