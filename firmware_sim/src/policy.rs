@@ -234,6 +234,7 @@ impl ModelPolicy {
             Some(onboard::boat::model::Expectations {
                 map: env.map(),
                 agents: env.config().agents,
+                mission_steps: env.config().mission_steps,
             }),
         )?;
         let pilot = Pilot::network(network, FallbackKind::Greedy);

@@ -104,7 +104,11 @@ fn run() -> Result<(), String> {
     .map_err(|e| e.to_string())?
     .map;
     let agents = info.agents;
-    let expect = Expectations { map: &map, agents };
+    let expect = Expectations {
+        map: &map,
+        agents,
+        mission_steps: 30,
+    };
     let tract = TractPolicy::load(&model, Some(expect)).map_err(|e| e.to_string())?;
     let mut tract_alone = TractPolicy::load(&model, Some(expect)).map_err(|e| e.to_string())?;
     let mut ort = OrtPolicy::load(&model, &info).map_err(|e| e.to_string())?;

@@ -254,6 +254,15 @@ fn charge_from_battery_status() {
     // -1: unknown.
     s.handle(0, &AP, &b(-1, 0));
     assert_eq!(s.charge(), None);
+    // Absurd values from a buggy or hostile monitor are no charge, not a
+    // clamped one; a huge time left saturates instead of wrapping.
+    s.handle(0, &AP, &b(120, 0));
+    assert_eq!(s.charge(), None);
+    s.handle(0, &AP, &b(-50, 0));
+    assert_eq!(s.charge(), None);
+    s.handle(0, &AP, &b(90, i32::MAX));
+    // 2^31 s at 900 s steps: 2 386 092 steps, well inside a u32.
+    assert_eq!(s.charge().unwrap().steps_left, 2_386_092);
 }
 
 #[test]

@@ -111,6 +111,71 @@ fn each_broken_key_is_named() {
     assert!(e.contains("fallback"), "{e}");
 }
 
+#[test]
+fn hostile_values_are_refused_by_their_full_key_never_truncated_or_overflowed() {
+    let cases = [
+        // Extra numbers are refused, not cut off.
+        (
+            "launch = [[1, 4], [6, 1], [5, 6]]",
+            "launch = [[1, 4, 5], [6, 1], [5, 6]]",
+            "launch: entry 0: expected [row, col], got 3",
+        ),
+        (
+            "launch = [[1, 4], [6, 1], [5, 6]]",
+            "launch = [[1, 4], [1, 4], [5, 6]]",
+            "launch: boats 0 and 1 both launch at [1, 4]",
+        ),
+        (
+            "[link]",
+            "[geo]\norigin = [-25.25, -57.39, 3.0]\n\n[link]",
+            "geo.origin: expected 2 numbers, got 3",
+        ),
+        // Sizes whose arithmetic would overflow.
+        ("repeats = 3", "repeats = 4294967295", "timing:"),
+        (
+            "slot_ms = 3000",
+            "slot_ms = 18446744073709551615",
+            "timing:",
+        ),
+        (
+            "step_ms = 900000",
+            "step_ms = -1",
+            "timing.step_ms: invalid value",
+        ),
+        // A missing key is named, not the key of the line the table starts on.
+        ("fleet_size = 3\n", "", "fleet_size: missing"),
+        ("step_ms = 900000\n", "", "timing.step_ms: missing"),
+        // Keys inside [link] are named with their table.
+        (
+            "kind = \"sim-hub\"\nhub = \"127.0.0.1:40000\"",
+            "kind = \"uart-modem\"\ndevice = \"/dev/ttyS0\"\nbaud = \"fast\"",
+            "link.baud: invalid type",
+        ),
+        (
+            "kind = \"sim-hub\"\nhub = \"127.0.0.1:40000\"",
+            "kind = \"uart-modem\"\ndevice = \"/dev/ttyS0\"\nbaud = 0",
+            "link.baud: must be above 0",
+        ),
+        (
+            "kind = \"sim-hub\"\nhub = \"127.0.0.1:40000\"",
+            "kind = \"uart-modem\"\ndevice = \"/dev/ttyS0\"",
+            "link.baud: missing",
+        ),
+        (
+            "hub = \"127.0.0.1:40000\"",
+            "hub = \"127.0.0.1:40000\"\nbaud = 9600",
+            "link.baud: not a key of kind = \"sim-hub\"",
+        ),
+    ];
+    for (from, to, start) in cases {
+        let text = GOOD.replacen(from, to, 1);
+        assert_ne!(text, GOOD, "{from}");
+        let e = parse(&text).unwrap_err();
+        assert!(e.starts_with(start), "{to:?}: {e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+}
+
 /// The config's relative paths resolve under a boat's config folder.
 fn parse(text: &str) -> Result<BoatConfig, String> {
     onboard::boat::config::parse(text, Path::new("/etc/lakepatrol"))

@@ -112,6 +112,7 @@ fn a_model_for_another_map_or_fleet_is_refused_by_name() {
         Some(Expectations {
             map: &map14,
             agents: 3,
+            mission_steps: 30,
         }),
     )
     .expect("fits");
@@ -120,6 +121,7 @@ fn a_model_for_another_map_or_fleet_is_refused_by_name() {
         Some(Expectations {
             map: &map14,
             agents: 4,
+            mission_steps: 30,
         }),
     )
     .unwrap_err();
@@ -133,6 +135,7 @@ fn a_model_for_another_map_or_fleet_is_refused_by_name() {
         Some(Expectations {
             map: &map29,
             agents: 3,
+            mission_steps: 30,
         }),
     )
     .unwrap_err();
@@ -150,11 +153,33 @@ fn a_model_for_another_map_or_fleet_is_refused_by_name() {
         Some(Expectations {
             map: &other,
             agents: 3,
+            mission_steps: 30,
         }),
     )
     .unwrap_err();
     assert!(matches!(e, ModelError::MapMismatch { .. }), "{e}");
     assert!(e.to_string().contains("trained on map"));
+    // Trained for 30-step missions (idleness normalised by 30): a 20-step
+    // mission would feed it observations scaled otherwise.
+    let e = TractPolicy::load(
+        &m,
+        Some(Expectations {
+            map: &map14,
+            agents: 3,
+            mission_steps: 20,
+        }),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ModelError::IdlenessMismatch {
+                model: 30,
+                mission: 20
+            }
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -215,6 +240,61 @@ fn golden_files_are_parsed_strictly() {
         Golden::parse(&bytes[..20]),
         Err(GoldenError::Truncated)
     ));
+}
+
+/// A golden file whose header is `edit` applied to ddql_n1's, body as is.
+fn golden_with_header(edit: impl Fn(&mut serde_json::Value)) -> Vec<u8> {
+    let bytes = std::fs::read(model("ddql_n1").with_extension("golden")).unwrap();
+    let n = u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize;
+    let mut header: serde_json::Value = serde_json::from_slice(&bytes[12..12 + n]).unwrap();
+    edit(&mut header);
+    let text = serde_json::to_vec(&header).unwrap();
+    let mut out = bytes[..8].to_vec();
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(&text);
+    out.extend_from_slice(&bytes[12 + n..]);
+    out
+}
+
+#[test]
+fn hostile_golden_headers_are_refused_by_key_not_overflowed() {
+    let refused = |edit: &dyn Fn(&mut serde_json::Value), key: &str| match Golden::parse(
+        &golden_with_header(edit),
+    ) {
+        Err(GoldenError::Header(e)) => assert!(e.starts_with(key), "{key}: {e}"),
+        other => panic!("{key}: {other:?}"),
+    };
+    // Sizes whose product or total overflows a usize.
+    refused(&|h| h["count"] = (1u64 << 62).into(), "count");
+    refused(
+        &|h| {
+            h["count"] = (1u64 << 62).into();
+            h["rollout_count"] = (1u64 << 62).into();
+            h["random_count"] = 0.into();
+        },
+        "count",
+    );
+    refused(
+        &|h| h["input_shape"] = serde_json::json!([1u64 << 40, 1u64 << 40, 3]),
+        "input_shape",
+    );
+    refused(
+        &|h| h["output_shape"] = serde_json::json!([1, 0]),
+        "output_shape",
+    );
+    // No samples: nothing would be checked.
+    refused(
+        &|h| {
+            h["count"] = 0.into();
+            h["rollout_count"] = 0.into();
+            h["random_count"] = 0.into();
+        },
+        "count",
+    );
+    // A header length past the end of the file.
+    let mut bytes = golden_with_header(|_| {});
+    bytes[8..12].copy_from_slice(&u32::MAX.to_le_bytes());
+    assert!(matches!(Golden::parse(&bytes), Err(GoldenError::Truncated)));
 }
 
 /// Plumbing, not agreement: tract writes the file and the same tract reads
@@ -314,13 +394,20 @@ fn a_missing_onnx_runtime_library_is_a_clear_error() {
 
 #[cfg(not(feature = "ort"))]
 #[test]
-fn without_the_ort_feature_runtime_ort_is_refused() {
-    let out = onboard(&[
-        "verify-model",
-        model("ddql_n1").to_str().unwrap(),
-        "--runtime",
-        "ort",
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("without the `ort` feature"));
+fn without_the_ort_feature_a_request_for_onnx_runtime_is_refused_not_narrowed() {
+    for runtime in ["ort", "all"] {
+        let out = onboard(&[
+            "verify-model",
+            model("ddql_n1").to_str().unwrap(),
+            "--runtime",
+            runtime,
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{runtime}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("without ONNX Runtime (the `ort` feature)"),
+            "{err}"
+        );
+        assert!(out.stdout.is_empty(), "{runtime}: nothing was checked");
+    }
 }

@@ -55,7 +55,11 @@ fn a_refused_model_gives_a_fallback_pilot_and_the_reason() {
     for (path, agents, is_reason) in cases {
         let (mut p, error) = load_pilot(
             &path,
-            Expectations { map: &map, agents },
+            Expectations {
+                map: &map,
+                agents,
+                mission_steps: 30,
+            },
             FallbackKind::Greedy,
         );
         let error = error.expect("the model must be refused");
@@ -93,6 +97,7 @@ fn a_usable_model_decides_through_the_network_and_the_conflict_rule() {
     let expect = Expectations {
         map: &map,
         agents: 3,
+        mission_steps: 30,
     };
     let one = observation_len(&map);
     for (name, per_boat) in [("ddql_n3", false), ("idql_n3", true)] {

@@ -184,6 +184,28 @@ mod maps {
             matches!(e, MapError::TooLarge { rows: 1, cols: 300 }),
             "{e:?}"
         );
+        // The whole grid is measured, not the part that fitted.
+        let square = vec![wide; 300].join("\n");
+        let e = Map::from_csv(&square, &square, &[Cell::new(0, 0)], 1.0).unwrap_err();
+        assert_eq!(
+            e,
+            MapError::TooLarge {
+                rows: 300,
+                cols: 300
+            }
+        );
+        assert!(
+            e.to_string().starts_with("map is 300×300 = 90000 cells"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_spreadsheets_byte_order_mark_is_not_a_value() {
+        let with_bom = format!("\u{feff}{SMALL_MASK}");
+        let plain = Map::from_csv(SMALL_MASK, SMALL_IMPORTANCE, &[Cell::new(1, 1)], 1.0).unwrap();
+        let bom = Map::from_csv(&with_bom, SMALL_IMPORTANCE, &[Cell::new(1, 1)], 1.0).unwrap();
+        assert_eq!(plain.fingerprint(), bom.fingerprint());
     }
 
     #[test]
@@ -216,7 +238,18 @@ mod maps {
         .unwrap();
         let e = map_file::load(&dir).unwrap_err().to_string();
         assert!(
-            e.contains("importance 2 at row 1, col 1 is outside [0, 1]"),
+            e.ends_with("importance.csv: importance 2 at row 1, col 1 is outside [0, 1]"),
+            "{e}"
+        );
+        // A deploy cell with three numbers is refused by key, not cut.
+        std::fs::write(
+            dir.join("map.toml"),
+            "name = \"x\"\ncell_size_m = 10.0\ndeploy = [[1, 1, 4]]\n",
+        )
+        .unwrap();
+        let e = map_file::load(&dir).unwrap_err().to_string();
+        assert!(
+            e.contains("map.toml: deploy: entry 0: expected [row, col], got 3 numbers (line 3)"),
             "{e}"
         );
         std::fs::remove_dir_all(&dir).unwrap();

@@ -12,28 +12,18 @@ when the mission ends.
 """
 
 import math
-import os
 import socket
 import subprocess
 import time
-from pathlib import Path
 
+from paths import REPO, onboard_binary
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as apm
 
-REPO = Path(__file__).resolve().parents[2]
 MAP = REPO / "maps" / "ypacarai_14x10"
 ORIGIN = (-25.25, -57.39)
 CELL_M = 1100.0
 GUIDED, MANUAL = 15, 0
-
-
-def onboard_binary():
-    path = os.environ.get("LAKEPATROL_ONBOARD")
-    if path:
-        return path
-    target = os.environ.get("CARGO_TARGET_DIR", str(REPO / "target"))
-    return os.path.join(target, "debug", "onboard")
 
 
 def metres_per_degree(lat):

@@ -126,6 +126,7 @@ fn pilot_for(spec: &MissionSpec, map: &Map) -> (Pilot<TractPolicy>, [u8; 4], Opt
             let expect = Expectations {
                 map,
                 agents: spec.agents,
+                mission_steps: spec.steps,
             };
             let (pilot, error) = onboard::boat::model::load_pilot(path, expect, spec.fallback);
             let fingerprint = onboard::boat::model::short_fingerprint(path);

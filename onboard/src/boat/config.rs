@@ -10,6 +10,7 @@ use protocol::{Cell, FleetKey};
 use serde::{Deserialize, Serialize};
 
 use crate::boat::autopilot::AutopilotSettings;
+use crate::boat::toml_input::{exactly_two, named, pairs};
 use crate::core::agent::Timing;
 use crate::core::capacity::MAX_BOATS;
 use crate::core::fleet::ViewConfig;
@@ -52,7 +53,7 @@ pub struct BoatToml {
     pub fallback: String,
     pub mission_steps: u32,
     /// The launch plan: one `[row, col]` per boat (optional).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "pairs")]
     pub launch: Vec<[u8; 2]>,
     /// Join a mission under way (after a reboot) instead of starting at step 0.
     #[serde(default)]
@@ -80,7 +81,12 @@ fn lawnmower() -> String {
 
 /// How the boat reaches its radio, clock and sensors.
 #[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "kebab-case",
+    deny_unknown_fields,
+    try_from = "LinkFields"
+)]
 pub enum LinkToml {
     /// The simulator's hub over UDP: it is the radio, the clock and the
     /// position and battery source (`docs/fleet.md`, loopback missions).
@@ -101,6 +107,91 @@ pub enum LinkToml {
         dio1_line: u32,
         reset_line: u32,
     },
+}
+
+/// `[link]` as written: every key of every kind, each read with its own
+/// line (so a wrong type names its key), then checked against `kind`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LinkFields {
+    kind: String,
+    hub: Option<String>,
+    bind: Option<String>,
+    peers: Option<Vec<String>>,
+    device: Option<PathBuf>,
+    baud: Option<u32>,
+    spi: Option<PathBuf>,
+    gpio_chip: Option<PathBuf>,
+    busy_line: Option<u32>,
+    dio1_line: Option<u32>,
+    reset_line: Option<u32>,
+}
+
+impl TryFrom<LinkFields> for LinkToml {
+    type Error = String;
+
+    fn try_from(f: LinkFields) -> Result<LinkToml, String> {
+        let kind = f.kind.clone();
+        let given: [(&str, bool); 10] = [
+            ("hub", f.hub.is_some()),
+            ("bind", f.bind.is_some()),
+            ("peers", f.peers.is_some()),
+            ("device", f.device.is_some()),
+            ("baud", f.baud.is_some()),
+            ("spi", f.spi.is_some()),
+            ("gpio_chip", f.gpio_chip.is_some()),
+            ("busy_line", f.busy_line.is_some()),
+            ("dio1_line", f.dio1_line.is_some()),
+            ("reset_line", f.reset_line.is_some()),
+        ];
+        let keys: &[&str] = match kind.as_str() {
+            "sim-hub" => &["hub"],
+            "udp" => &["bind", "peers"],
+            "uart-modem" => &["device", "baud"],
+            "sx126x" => &["spi", "gpio_chip", "busy_line", "dio1_line", "reset_line"],
+            other => {
+                return Err(format!(
+                    "kind: {other:?} is not sim-hub, udp, uart-modem or sx126x"
+                ));
+            }
+        };
+        for (key, present) in given {
+            if present && !keys.contains(&key) {
+                return Err(format!(
+                    "{key}: not a key of kind = {kind:?} (it takes {})",
+                    keys.join(", ")
+                ));
+            }
+            if !present && keys.contains(&key) {
+                return Err(format!(
+                    "{key}: missing; kind = {kind:?} needs {}",
+                    keys.join(", ")
+                ));
+            }
+        }
+        // Every key of the kind is present: checked above.
+        let missing = || format!("kind = {kind:?}: a key is missing");
+        Ok(match kind.as_str() {
+            "sim-hub" => LinkToml::SimHub {
+                hub: f.hub.ok_or_else(missing)?,
+            },
+            "udp" => LinkToml::Udp {
+                bind: f.bind.ok_or_else(missing)?,
+                peers: f.peers.ok_or_else(missing)?,
+            },
+            "uart-modem" => LinkToml::UartModem {
+                device: f.device.ok_or_else(missing)?,
+                baud: f.baud.ok_or_else(missing)?,
+            },
+            _ => LinkToml::Sx126x {
+                spi: f.spi.ok_or_else(missing)?,
+                gpio_chip: f.gpio_chip.ok_or_else(missing)?,
+                busy_line: f.busy_line.ok_or_else(missing)?,
+                dio1_line: f.dio1_line.ok_or_else(missing)?,
+                reset_line: f.reset_line.ok_or_else(missing)?,
+            },
+        })
+    }
 }
 
 /// `[autopilot]`: MAVLink 2 to ArduPilot.
@@ -128,6 +219,7 @@ pub struct AutopilotToml {
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct GeoToml {
+    #[serde(deserialize_with = "exactly_two")]
     pub origin: [f64; 2],
     #[serde(default)]
     pub rotation_deg: f64,
@@ -213,22 +305,6 @@ pub fn load(path: &Path) -> Result<BoatConfig, String> {
     parse(&text, base).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// A TOML error as one sentence naming the key (`key: what, line N`).
-fn named(text: &str, e: &toml::de::Error) -> String {
-    let message = e.message().trim().to_string();
-    let Some(span) = e.span() else {
-        return message;
-    };
-    let line_no = text[..span.start.min(text.len())].matches('\n').count() + 1;
-    let line = text.lines().nth(line_no - 1).unwrap_or("");
-    match line.split_once('=') {
-        Some((key, _)) if !key.trim().is_empty() => {
-            format!("{}: {message} (line {line_no})", key.trim())
-        }
-        _ => format!("{message} (line {line_no}: {})", line.trim()),
-    }
-}
-
 /// Validates the text of a `boat.toml` whose relative paths are relative
 /// to `base` (its folder).
 pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
@@ -260,11 +336,17 @@ pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
             raw.fleet_size
         ));
     }
-    let launch = raw
-        .launch
-        .iter()
-        .map(|&[row, col]| Cell::new(row, col))
-        .collect();
+    let mut launch: heapless::Vec<Cell, MAX_BOATS> = heapless::Vec::new();
+    for (boat, &[row, col]) in raw.launch.iter().enumerate() {
+        let cell = Cell::new(row, col);
+        if let Some(other) = launch.iter().position(|&c| c == cell) {
+            return Err(format!(
+                "launch: boats {other} and {boat} both launch at [{row}, {col}]"
+            ));
+        }
+        // At most fleet_size ≤ MAX_BOATS entries: checked above.
+        let _ = launch.push(cell);
+    }
     let timing = raw.timing;
     if !timing.fits(usize::from(raw.fleet_size)) {
         return Err(
@@ -301,6 +383,9 @@ pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
         if a.full_battery_steps == 0 {
             return Err("autopilot.full_battery_steps: must be at least 1".into());
         }
+    }
+    if let LinkToml::UartModem { baud: 0, .. } = raw.link {
+        return Err("link.baud: must be above 0 (the modem's serial speed, e.g. 9600)".into());
     }
     let real_radio = matches!(
         raw.link,

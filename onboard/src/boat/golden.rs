@@ -85,7 +85,10 @@ impl Golden {
             return Err(GoldenError::BadMagic);
         }
         let n = u32::from_le_bytes([data[8], data[9], data[10], data[11]]) as usize;
-        let header_bytes = data.get(12..12 + n).ok_or(GoldenError::Truncated)?;
+        let header_bytes = 12usize
+            .checked_add(n)
+            .and_then(|end| data.get(12..end))
+            .ok_or(GoldenError::Truncated)?;
         let header: GoldenHeader =
             serde_json::from_slice(header_bytes).map_err(|e| GoldenError::Header(e.to_string()))?;
         if header.format != "lakepatrol-golden" {
@@ -94,10 +97,42 @@ impl Golden {
         if header.version != 1 {
             return Err(GoldenError::UnsupportedVersion(header.version));
         }
-        let per_in: usize = header.input_shape.iter().product();
-        let per_out: usize = header.output_shape.iter().product();
-        let expected = header.count * (per_in + per_out);
+        if header.count == 0 {
+            return Err(GoldenError::Header(
+                "count: 0 samples (a golden file checks nothing without any)".into(),
+            ));
+        }
+        if header.rollout_count.checked_add(header.random_count) != Some(header.count) {
+            return Err(GoldenError::Header(format!(
+                "count: {} is not rollout_count {} + random_count {}",
+                header.count, header.rollout_count, header.random_count
+            )));
+        }
+        // Checked: every number comes from the file.
+        let size = |key: &str, shape: &[usize]| {
+            if shape.is_empty() || shape.contains(&0) {
+                return Err(GoldenError::Header(format!(
+                    "{key}: {shape:?} is not a shape of positive sizes"
+                )));
+            }
+            shape
+                .iter()
+                .try_fold(1usize, |a, &d| a.checked_mul(d))
+                .ok_or_else(|| GoldenError::Header(format!("{key}: {shape:?} is too large")))
+        };
+        let per_in = size("input_shape", &header.input_shape)?;
+        let per_out = size("output_shape", &header.output_shape)?;
         let body = &data[12 + n..];
+        let expected = per_in
+            .checked_add(per_out)
+            .and_then(|per| per.checked_mul(header.count))
+            .filter(|&e| e.checked_mul(4).is_some())
+            .ok_or_else(|| {
+                GoldenError::Header(format!(
+                    "count: {} samples of {:?} and {:?} are too large",
+                    header.count, header.input_shape, header.output_shape
+                ))
+            })?;
         if body.len() != expected * 4 {
             return Err(GoldenError::BodyLength {
                 expected,

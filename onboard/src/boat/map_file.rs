@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use protocol::Cell;
 use serde::Deserialize;
 
+use crate::boat::toml_input::{exactly_two, named, pairs};
 use crate::core::world::{Map, MapError};
 
 /// A loaded map and the name it was given.
@@ -43,7 +44,10 @@ impl fmt::Display for MapFileError {
             MapFileError::Config { path, message } => {
                 write!(f, "{}: {message}", path.display())
             }
-            MapFileError::Invalid { dir, error } => write!(f, "map {}: {error}", dir.display()),
+            MapFileError::Invalid { dir, error } => match error.file() {
+                Some(file) => write!(f, "{}: {error}", dir.join(file).display()),
+                None => write!(f, "map {}: {error}", dir.display()),
+            },
         }
     }
 }
@@ -55,6 +59,7 @@ impl std::error::Error for MapFileError {}
 struct MapToml {
     name: String,
     cell_size_m: f32,
+    #[serde(deserialize_with = "pairs")]
     deploy: Vec<[u8; 2]>,
     #[serde(default)]
     geo: Option<GeoToml>,
@@ -65,6 +70,7 @@ struct MapToml {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct GeoToml {
+    #[serde(deserialize_with = "exactly_two")]
     origin: [f64; 2],
     #[serde(default)]
     rotation_deg: f64,
@@ -83,11 +89,11 @@ pub fn load(dir: &Path) -> Result<MapFile, MapFileError> {
         dir.to_path_buf()
     };
     let toml_path = dir.join("map.toml");
-    let config: MapToml =
-        toml::from_str(&read(toml_path.clone())?).map_err(|e| MapFileError::Config {
-            path: toml_path,
-            message: e.message().to_string(),
-        })?;
+    let text = read(toml_path.clone())?;
+    let config: MapToml = toml::from_str(&text).map_err(|e| MapFileError::Config {
+        path: toml_path,
+        message: named(&text, &e),
+    })?;
     let mask = read(dir.join("mask.csv"))?;
     let importance = read(dir.join("importance.csv"))?;
     let deploy: Vec<Cell> = config

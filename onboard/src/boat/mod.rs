@@ -9,6 +9,7 @@
 //! | module | feature | what |
 //! | --- | --- | --- |
 //! | [`map_file`], [`config`] | `std` | map folders and `boat.toml`, validated |
+//! | [`epoch`] | `std` | the boot epoch, durable across reboots and power cuts |
 //! | [`model`], [`golden`] | `tract` | the exported network under tract; golden vectors |
 //! | [`ort_runtime`] | `ort` | ONNX Runtime, the reference runtime of `verify-model` |
 //! | [`autopilot`] | `mavlink` | MAVLink 2 to ArduPilot: the boat's [`Vessel`](crate::core::ports::Vessel) |
@@ -17,6 +18,7 @@
 
 pub mod autopilot;
 pub mod config;
+pub mod epoch;
 #[cfg(feature = "tract")]
 pub mod golden;
 #[cfg(feature = "linux-hal")]
@@ -28,3 +30,4 @@ pub mod model;
 pub mod ort_runtime;
 #[cfg(feature = "sim-hub")]
 pub mod sim_link;
+mod toml_input;

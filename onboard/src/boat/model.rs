@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use sha2::{Digest, Sha256};
 use tract_onnx::prelude::*;
+use tract_onnx::tract_hir::infer::Factoid;
 
 use crate::core::pilot::{FallbackKind, Pilot};
 use crate::core::policy::{Policy, QRow};
@@ -73,6 +74,12 @@ pub enum ModelError {
         model: usize,
         fleet: usize,
     },
+    /// The network was trained with idleness normalised to another
+    /// mission length (its observations would be scaled otherwise).
+    IdlenessMismatch {
+        model: u32,
+        mission: u32,
+    },
     InputShape(String),
     OutputShape(String),
     /// Running the network failed.
@@ -135,6 +142,10 @@ impl fmt::Display for ModelError {
             ModelError::AgentsMismatch { model, fleet } => {
                 write!(f, "model commands {model} boats, the fleet has {fleet}")
             }
+            ModelError::IdlenessMismatch { model, mission } => write!(
+                f,
+                "model max_idleness is {model} steps (the mission length it was trained for), the mission has {mission}"
+            ),
             ModelError::InputShape(s) => write!(f, "model input: {s}"),
             ModelError::OutputShape(s) => write!(f, "model output: {s}"),
             ModelError::Inference(e) => write!(f, "inference failed: {e}"),
@@ -192,11 +203,13 @@ impl ModelInfo {
     }
 }
 
-/// What the boat expects of a model: its map and fleet size.
+/// What the boat expects of a model: its map, fleet size and mission
+/// length (the idleness the observation is normalised by).
 #[derive(Debug, Clone, Copy)]
 pub struct Expectations<'a> {
     pub map: &'a Map,
     pub agents: usize,
+    pub mission_steps: u32,
 }
 
 fn get<'a>(props: &'a BTreeMap<String, String>, key: &'static str) -> Result<&'a str, ModelError> {
@@ -324,6 +337,24 @@ pub fn inspect(
     }
     let rows: usize = number(&props, "grid_rows")?;
     let cols: usize = number(&props, "grid_cols")?;
+    // A grid the core can hold: sides of a u8 cell, cells within capacity.
+    for (key, side) in [("grid_rows", rows), ("grid_cols", cols)] {
+        if side == 0 || side > usize::from(u8::MAX) {
+            return Err(ModelError::BadValue {
+                key,
+                value: side.to_string(),
+            });
+        }
+    }
+    if rows * cols > crate::core::capacity::MAX_CELLS {
+        return Err(ModelError::BadValue {
+            key: "grid_rows",
+            value: format!(
+                "{rows} × grid_cols {cols}, above the core's {} cells",
+                crate::core::capacity::MAX_CELLS
+            ),
+        });
+    }
     let agents: usize = number(&props, "agents")?;
     if agents == 0 || agents > crate::core::capacity::MAX_BOATS {
         return Err(ModelError::BadValue {
@@ -353,6 +384,12 @@ pub fn inspect(
                 fleet: e.agents,
             });
         }
+        if max_idleness != e.mission_steps {
+            return Err(ModelError::IdlenessMismatch {
+                model: max_idleness,
+                mission: e.mission_steps,
+            });
+        }
     }
     let info = ModelInfo {
         path: path.to_path_buf(),
@@ -369,6 +406,44 @@ pub fn inspect(
     Ok((info, model))
 }
 
+/// The graph's declared input against the metadata's: the same rank, and
+/// every size the graph fixes the same (the batch axis may be symbolic).
+fn check_declared_input(declared: &InferenceFact, info: &ModelInfo) -> Result<(), ModelError> {
+    let expected = info.input_shape();
+    // A graph that declares nothing about its input leaves it to us.
+    if declared.shape.is_open() && declared.shape.dims().next().is_none() {
+        return Ok(());
+    }
+    let dims: Vec<Option<i64>> = declared
+        .shape
+        .dims()
+        .map(|d| d.concretize().and_then(|t| t.to_i64().ok()))
+        .collect();
+    let fits = (dims.len() == expected.len() + 1
+        || declared.shape.is_open() && dims.len() <= expected.len() + 1)
+        && dims
+            .iter()
+            .skip(1)
+            .zip(&expected)
+            .all(|(d, &want)| d.is_none_or(|n| n == want as i64));
+    if fits {
+        return Ok(());
+    }
+    let show = |v: &[String]| v.join(", ");
+    let declared: Vec<String> = dims
+        .iter()
+        .map(|d| d.map_or("?".to_string(), |n| n.to_string()))
+        .collect();
+    let expected: Vec<String> = expected.iter().map(usize::to_string).collect();
+    Err(ModelError::InputShape(format!(
+        "the graph declares [{}], the metadata (grid_rows {}, grid_cols {}) gives [batch, {}]",
+        show(&declared),
+        info.rows,
+        info.cols,
+        show(&expected)
+    )))
+}
+
 impl TractPolicy {
     /// Loads, checks and plans a model for batch 1.
     pub fn load(path: &Path, expect: Option<Expectations<'_>>) -> Result<TractPolicy, ModelError> {
@@ -376,10 +451,22 @@ impl TractPolicy {
         let mut shape = vec![1usize];
         shape.extend(info.input_shape());
         let onnx = |e: TractError| ModelError::Onnx(format!("{e:#}"));
+        // The graph's own declared input must be the one the metadata
+        // describes (tract would override it silently).
+        let declared = model
+            .input_fact(0)
+            .map_err(|e| ModelError::InputShape(format!("{e:#}")))?
+            .clone();
+        check_declared_input(&declared, &info)?;
         let model = model
             .with_input_fact(0, f32::fact(&shape).into())
             .map_err(|e| ModelError::InputShape(format!("{e:#}")))?;
-        let typed = model.into_optimized().map_err(onnx)?;
+        let typed = model.into_optimized().map_err(|e| {
+            ModelError::InputShape(format!(
+                "the graph does not compute on the metadata's input {shape:?} (grid_rows × grid_cols {} × {}, {} boats): {e}",
+                info.rows, info.cols, info.agents
+            ))
+        })?;
         let out = typed.output_fact(0).map_err(onnx)?;
         let expected_out = [1usize, info.agents, 8];
         let out_shape: Option<Vec<usize>> = out.shape.as_concrete().map(|s| s.to_vec());

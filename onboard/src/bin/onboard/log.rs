@@ -3,20 +3,11 @@
 //! simulator's hub.
 
 use onboard::boat::autopilot::MavlinkVessel;
-use onboard::core::agent::Agent;
-use onboard::core::world::Map;
+
+use super::BoatAgent;
 
 /// The autopilot's events, then the agent's.
-pub fn log_events<P, S, M>(
-    id: u8,
-    agent: &mut Agent<P, S, M>,
-    vessel: &mut MavlinkVessel,
-) -> Vec<String>
-where
-    P: onboard::core::policy::Policy,
-    S: AsMut<[f32]>,
-    M: core::ops::Deref<Target = Map>,
-{
+pub fn log_events(id: u8, agent: &mut BoatAgent, vessel: &mut MavlinkVessel) -> Vec<String> {
     let mut out = Vec::new();
     while let Some(e) = vessel.pop_event() {
         eprintln!("onboard: boat {id}: {e}");
@@ -27,12 +18,7 @@ where
 }
 
 /// The agent's events, logged and returned in their Debug form.
-pub fn agent_events<P, S, M>(id: u8, agent: &mut Agent<P, S, M>) -> Vec<String>
-where
-    P: onboard::core::policy::Policy,
-    S: AsMut<[f32]>,
-    M: core::ops::Deref<Target = Map>,
-{
+pub fn agent_events(id: u8, agent: &mut BoatAgent) -> Vec<String> {
     let mut out = Vec::new();
     while let Some(e) = agent.pop_event() {
         eprintln!("onboard: boat {id}: {e:?}");

@@ -1,4 +1,6 @@
-//! The `onboard` binary: a thin clap front end over the library.
+//! The `onboard` binary (feature `boat`): a thin clap front end over the
+//! library. May use everything of `onboard::core` and `onboard::boat`, and
+//! `clap`; holds no rule of its own.
 //!
 //! Each subcommand turns its flags into validated values, does its work and
 //! prints one clear sentence on failure. Exit codes: 0 success, 1 a model
@@ -15,6 +17,14 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+/// The agent as the binary runs it: the network under tract (or its
+/// fallback), a heap scratch buffer, a shared map.
+type BoatAgent = onboard::core::agent::Agent<
+    onboard::boat::model::TractPolicy,
+    Vec<f32>,
+    std::sync::Arc<onboard::core::world::Map>,
+>;
 
 #[derive(Parser)]
 #[command(
@@ -47,8 +57,9 @@ enum Command {
         #[arg(long)]
         golden: Option<PathBuf>,
         /// tract, ort (ONNX Runtime, `ort` feature, library from ORT_DYLIB_PATH)
-        /// or all = every runtime this build has.
-        #[arg(long, default_value = "all")]
+        /// or all (both; refused by a build without `ort`). Default: all
+        /// with `ort`, tract without.
+        #[arg(long, default_value = if cfg!(feature = "ort") { "all" } else { "tract" })]
         runtime: String,
         /// Also write a golden file with the same inputs and this build's
         /// tract outputs (to check another machine's build against this one).

@@ -7,10 +7,16 @@ use onboard::boat::golden::Golden;
 use onboard::boat::model::TractPolicy;
 use onboard::core::policy::{Policy, QRow};
 
-/// The named tolerance of the equivalence check: the largest absolute
-/// difference of a Q-value from the reference (PyTorch's) that still counts
-/// as the same policy (`docs/model-contract.md`).
+/// The named tolerances of the equivalence check (`docs/model-contract.md`),
+/// in numpy's `allclose` form: a Q-value `a` matches the reference `b`
+/// (PyTorch's) when `|a - b| <= CLOSE_ABS + CLOSE_REL * |b|`.
 pub const CLOSE_ABS: f32 = 1e-4;
+pub const CLOSE_REL: f32 = 1e-5;
+
+/// The tolerance for a reference value.
+fn tolerance(reference: f32) -> f32 {
+    CLOSE_ABS + CLOSE_REL * reference.abs()
+}
 
 pub fn inspect(path: &Path) -> Result<(), String> {
     let policy = TractPolicy::load(path, None).map_err(|e| e.to_string())?;
@@ -41,6 +47,8 @@ pub struct Verdict {
     pub samples: usize,
     pub max_abs: f32,
     pub max_rel: f32,
+    /// The largest error as a share of its tolerance (≤ 1 passes).
+    pub worst: f32,
     pub actions: usize,
     pub identical: usize,
     pub ambiguous: usize,
@@ -48,7 +56,7 @@ pub struct Verdict {
 
 impl Verdict {
     pub fn pass(&self) -> bool {
-        self.max_abs <= CLOSE_ABS && self.identical + self.ambiguous == self.actions
+        self.samples > 0 && self.worst <= 1.0 && self.identical + self.ambiguous == self.actions
     }
 }
 
@@ -65,6 +73,7 @@ pub fn compare(
         samples: golden.header.count,
         max_abs: 0.0,
         max_rel: 0.0,
+        worst: 0.0,
         actions: 0,
         identical: 0,
         ambiguous: 0,
@@ -78,6 +87,13 @@ pub fn compare(
                 let abs = (a - b).abs();
                 v.max_abs = v.max_abs.max(abs);
                 v.max_rel = v.max_rel.max(abs / b.abs().max(1e-3));
+                // NaN anywhere fails: it is never within a tolerance.
+                let share = abs / tolerance(*b);
+                v.worst = if share.is_nan() {
+                    f32::INFINITY
+                } else {
+                    v.worst.max(share)
+                };
             }
             v.actions += 1;
             let argmax =
@@ -87,7 +103,7 @@ pub fn compare(
             } else {
                 let mut sorted = want.to_vec();
                 sorted.sort_by(f32::total_cmp);
-                if sorted[7] - sorted[6] < CLOSE_ABS {
+                if sorted[7] - sorted[6] < tolerance(sorted[7]) {
                     v.ambiguous += 1;
                 }
             }
@@ -155,11 +171,10 @@ pub fn verify(
         "tract" => vec!["tract"],
         "ort" if cfg!(feature = "ort") => vec!["ort"],
         "all" if cfg!(feature = "ort") => vec!["tract", "ort"],
-        "all" => vec!["tract"],
-        "ort" => {
-            return Err(
-                "--runtime ort: this onboard was built without the `ort` feature".to_string(),
-            );
+        "ort" | "all" => {
+            return Err(format!(
+                "--runtime {runtime}: this onboard was built without ONNX Runtime (the `ort` feature); check with --runtime tract, or build with --features ort"
+            ));
         }
         other => return Err(format!("--runtime {other:?}: expected tract, ort or all")),
     };
@@ -178,10 +193,11 @@ pub fn verify(
         let pass = v.pass();
         all &= pass;
         println!(
-            "{name}: {} samples, max abs err {:.2e}, max rel err {:.2e} (tolerance CLOSE_ABS = {CLOSE_ABS:.0e}), greedy actions identical {}/{} ({} within tolerance of a tie): {}",
+            "{name}: {} samples, max abs err {:.2e}, max rel err {:.2e} (tolerance {CLOSE_ABS:.0e} + {CLOSE_REL:.0e}·|q|: worst {:.2} of it), greedy actions identical {}/{} ({} within tolerance of a tie): {}",
             v.samples,
             v.max_abs,
             v.max_rel,
+            v.worst,
             v.identical,
             v.actions,
             v.ambiguous,
@@ -211,4 +227,75 @@ fn ort_verdict(
     _golden: &Golden,
 ) -> Result<Verdict, String> {
     Err("--runtime ort: this onboard was built without the `ort` feature".to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use onboard::boat::golden::{Golden, GoldenHeader};
+
+    use super::*;
+
+    /// One sample of one boat whose reference Q-values are `q`.
+    fn golden(q: [f32; 8]) -> Golden {
+        Golden {
+            header: GoldenHeader {
+                format: "lakepatrol-golden".into(),
+                version: 1,
+                model_sha256: String::new(),
+                input_shape: vec![1],
+                output_shape: vec![1, 8],
+                count: 1,
+                rollout_count: 1,
+                random_count: 0,
+                producer: "test".into(),
+                seed: 0,
+            },
+            inputs: vec![0.0],
+            outputs: q.to_vec(),
+        }
+    }
+
+    fn verdict(reference: [f32; 8], got: [f32; 8]) -> Verdict {
+        compare(&golden(reference), 1, |_, q| {
+            q[0] = got;
+            Ok(())
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn the_tolerance_is_absolute_plus_relative_as_allclose() {
+        let big = [130.0, 120.0, 110.0, 100.0, 90.0, 80.0, 70.0, 60.0];
+        // 1.6e-4 off at |q| = 130: within 1e-4 + 1e-5 * 130 = 1.4e-3.
+        let close = big.map(|x| x + 1.6e-4);
+        assert!(verdict(big, close).pass());
+        // 2e-3 off at 130: outside it.
+        let far = big.map(|x| x + 2e-3);
+        assert!(!verdict(big, far).pass());
+        // Near zero the absolute part rules: 1.5e-4 off at 0.5 fails.
+        let small = [0.5, 0.4, 0.3, 0.2, 0.1, 0.0, -0.1, -0.2];
+        assert!(!verdict(small, small.map(|x| x + 1.5e-4)).pass());
+        assert!(verdict(small, small.map(|x| x + 5e-5)).pass());
+    }
+
+    #[test]
+    fn a_nan_or_another_greedy_action_fails() {
+        let q = [1.0, 0.5, 0.4, 0.3, 0.2, 0.1, 0.0, -0.1];
+        let mut nan = q;
+        nan[3] = f32::NAN;
+        assert!(!verdict(q, nan).pass());
+        // Every value within 0.8e-4 of its reference (tolerance 1.1e-4),
+        // but the top two, 1.5e-4 apart (more than the tolerance, so not a
+        // tie), change places.
+        let reference = [1.0, 1.0 - 1.5e-4, 0.4, 0.3, 0.2, 0.1, 0.0, -0.1];
+        let mut flipped = reference;
+        flipped[0] -= 0.8e-4;
+        flipped[1] += 0.8e-4;
+        let v = verdict(reference, flipped);
+        assert!(
+            v.worst <= 1.0 && v.identical == 0 && v.ambiguous == 0,
+            "{v:?}"
+        );
+        assert!(!v.pass());
+    }
 }

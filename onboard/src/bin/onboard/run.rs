@@ -10,6 +10,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use onboard::boat::autopilot::{AutopilotState, MavlinkVessel};
 use onboard::boat::config::{self as boat_config, BoatConfig, LinkToml};
+use onboard::boat::epoch;
 use onboard::boat::map_file;
 use onboard::boat::model::Expectations;
 use onboard::core::agent::{Agent, AgentConfig};
@@ -17,32 +18,31 @@ use onboard::core::pilot::Pilot;
 use onboard::core::ports::Radio;
 use onboard::core::world::Map;
 
+use super::BoatAgent;
 use super::log::log_events;
 
-/// This boot's epoch: above the one in `epoch_file` (written before the
-/// first frame), or the configured one.
+/// This boot's epoch: durable in `epoch_file` before the first frame
+/// (`onboard::boat::epoch`), or the configured one without a file.
 fn boot_epoch(cfg: &BoatConfig) -> Result<u16, String> {
+    let id = cfg.boat_id;
     let Some(path) = &cfg.epoch_file else {
         return Ok(cfg.epoch);
     };
-    let last: u16 = match std::fs::read_to_string(path) {
-        Ok(text) => text.trim().parse().map_err(|_| {
-            format!(
-                "epoch_file {}: {:?} is not an epoch",
-                path.display(),
-                text.trim()
-            )
-        })?,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => 0,
-        Err(e) => return Err(format!("epoch_file {}: {e}", path.display())),
-    };
-    let epoch = last
-        .checked_add(1)
-        .ok_or("epoch_file: all 65 536 epochs are used; re-key the fleet")?
-        .max(cfg.epoch);
-    std::fs::write(path, epoch.to_string())
-        .map_err(|e| format!("epoch_file {}: {e}", path.display()))?;
-    Ok(epoch)
+    let boot = epoch::boot(&mut epoch::Disk, path, cfg.epoch).map_err(|e| e.to_string())?;
+    if boot.lost {
+        eprintln!(
+            "onboard: boat {id}: EPOCH FILE {} UNREADABLE (both copies): starting at the configured epoch {}; if this boat booted with a higher one, peers drop its frames until it passes it: raise `epoch` in boat.toml",
+            path.display(),
+            boot.epoch
+        );
+    } else if boot.skipped {
+        eprintln!(
+            "onboard: boat {id}: one copy of the epoch file {} was missing or unreadable: epoch {} (one skipped, to be safe)",
+            path.display(),
+            boot.epoch
+        );
+    }
+    Ok(boot.epoch)
 }
 
 pub fn run(config: &Path) -> Result<(), String> {
@@ -68,7 +68,11 @@ pub fn run(config: &Path) -> Result<(), String> {
         Some(path) => {
             let (pilot, error) = onboard::boat::model::load_pilot(
                 path,
-                Expectations { map: &map, agents },
+                Expectations {
+                    map: &map,
+                    agents,
+                    mission_steps: cfg.mission_steps,
+                },
                 cfg.fallback,
             );
             if let Some(e) = error {
@@ -162,17 +166,12 @@ const TICK: Duration = Duration::from_millis(20);
 
 /// The agent on a real radio and the autopilot, on the system clock,
 /// until the mission ends.
-fn run_realtime<P, S, M>(
-    mut agent: Agent<P, S, M>,
+fn run_realtime(
+    mut agent: BoatAgent,
     mut radio: impl Radio,
     mut vessel: MavlinkVessel,
     cfg: &BoatConfig,
-) -> Result<(), String>
-where
-    P: onboard::core::policy::Policy,
-    S: AsMut<[f32]>,
-    M: core::ops::Deref<Target = Map>,
-{
+) -> Result<(), String> {
     let id = cfg.boat_id;
     let t = cfg.timing;
     let now = wall_ms();

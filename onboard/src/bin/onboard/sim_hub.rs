@@ -12,11 +12,10 @@ use std::time::Duration;
 use onboard::boat::autopilot::MavlinkVessel;
 use onboard::boat::config::BoatConfig;
 use onboard::boat::sim_link::{BoatMessage, BoatReply, HubMessage};
-use onboard::core::agent::Agent;
 use onboard::core::ports::{Charge, ErrorType, Radio, Vessel};
-use onboard::core::world::Map;
 use onboard::protocol::{Cell, MAX_FRAME_LEN};
 
+use super::BoatAgent;
 use super::log::{agent_events, log_events};
 
 /// How long the boat waits for its hub before giving up.
@@ -74,18 +73,13 @@ impl Vessel for HubVessel {
 }
 
 /// The agent in lock-step with the hub at `hub`, until it says Stop.
-pub fn run<P, S, M>(
-    mut agent: Agent<P, S, M>,
+pub fn run(
+    mut agent: BoatAgent,
     hub: &str,
     cfg: &BoatConfig,
     epoch: u16,
     mut autopilot: Option<MavlinkVessel>,
-) -> Result<(), String>
-where
-    P: onboard::core::policy::Policy,
-    S: AsMut<[f32]>,
-    M: core::ops::Deref<Target = Map>,
-{
+) -> Result<(), String> {
     let id = cfg.boat_id;
     let socket = UdpSocket::bind("127.0.0.1:0")
         .map_err(|e| format!("link: cannot bind a UDP socket: {e}"))?;

@@ -284,12 +284,15 @@ impl AutopilotState {
             (None, Some(r)) => (r, 0),
             (None, None) => return None,
         };
-        let percent = u8::try_from(remaining).ok()?.min(100);
-        let steps_left = if time_s > 0 {
-            (time_s as u64 * 1000 / self.settings.step_ms.max(1)) as u32
+        // -1 is "unknown" in MAVLink; anything outside 0..=100 is not a
+        // charge either (a buggy or hostile monitor), never clamped into one.
+        let percent = u8::try_from(remaining).ok().filter(|&p| p <= 100)?;
+        let steps = if time_s > 0 {
+            time_s as u64 * 1000 / self.settings.step_ms.max(1)
         } else {
-            u32::from(percent) * self.settings.full_battery_steps / 100
+            u64::from(percent) * u64::from(self.settings.full_battery_steps) / 100
         };
+        let steps_left = u32::try_from(steps).unwrap_or(u32::MAX);
         Some(Charge {
             percent,
             steps_left,

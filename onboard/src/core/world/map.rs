@@ -73,6 +73,35 @@ pub enum MapError {
     BadCellSize,
 }
 
+impl MapError {
+    /// The file of a map folder (`mask.csv`, `importance.csv`, `map.toml`)
+    /// the error is about, where it is about one.
+    pub fn file(&self) -> Option<&'static str> {
+        let grid = |g: GridKind| match g {
+            GridKind::Mask => "mask.csv",
+            GridKind::Importance => "importance.csv",
+        };
+        match *self {
+            MapError::Empty(g)
+            | MapError::RaggedRow { grid: g, .. }
+            | MapError::NotANumber { grid: g, .. } => Some(grid(g)),
+            MapError::TooLarge { .. } | MapError::MaskValue { .. } | MapError::NoWater => {
+                Some("mask.csv")
+            }
+            MapError::ImportanceOutOfRange { .. } | MapError::ImportanceOnLand { .. } => {
+                Some("importance.csv")
+            }
+            MapError::NoDeployCells
+            | MapError::TooManyDeployCells(_)
+            | MapError::DeployOutsideGrid(_)
+            | MapError::DeployOnLand(_)
+            | MapError::DeployDuplicated(_)
+            | MapError::BadCellSize => Some("map.toml"),
+            MapError::ShapeMismatch { .. } => None,
+        }
+    }
+}
+
 impl fmt::Display for MapError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
@@ -95,7 +124,7 @@ impl fmt::Display for MapError {
             MapError::TooLarge { rows, cols } => write!(
                 f,
                 "map is {rows}×{cols} = {} cells, more than the {MAX_CELLS}-cell capacity (or a side above 255)",
-                rows * cols
+                rows.saturating_mul(cols)
             ),
             MapError::ShapeMismatch { mask, importance } => write!(
                 f,
@@ -171,6 +200,10 @@ pub fn parse_csv_grid(
     let mut rows = 0usize;
     let mut cols = 0usize;
     let mut n = 0usize;
+    // Past the capacity the grid is only measured, to report its shape.
+    let mut too_large = false;
+    // A spreadsheet's UTF-8 byte-order mark is not part of the first value.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     for line in text.lines() {
         let line = line.trim();
         if line.is_empty() {
@@ -183,13 +216,10 @@ pub fn parse_csv_grid(
                 row: rows,
                 col,
             })?;
-            if n >= MAX_CELLS {
-                return Err(MapError::TooLarge {
-                    rows: rows + 1,
-                    cols: cols.max(col + 1),
-                });
+            match out.get_mut(n) {
+                Some(slot) if !too_large => *slot = value,
+                _ => too_large = true,
             }
-            out[n] = value;
             n += 1;
             found += 1;
         }
@@ -204,6 +234,9 @@ pub fn parse_csv_grid(
             });
         }
         rows += 1;
+    }
+    if too_large {
+        return Err(MapError::TooLarge { rows, cols });
     }
     if rows == 0 {
         return Err(MapError::Empty(grid));
