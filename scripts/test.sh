@@ -3,7 +3,8 @@
 # machine with rustup, then runs every check. CI (.ci/run) calls exactly this.
 #
 #   scripts/test.sh            everything
-#   FUZZ_SECONDS=600 scripts/test.sh    a longer fuzz pass (default 60 s)
+#   FUZZ_SECONDS=600 scripts/test.sh    a longer fuzz pass of the frame decoder (default 60 s)
+#   ONBOARD_FUZZ_SECONDS=60 scripts/test.sh   of each of the boat's other parsers (default 15 s)
 #
 # Reuses $CARGO_TARGET_DIR and $LAKEPATROL_VENV if set (CI keeps both
 # outside the clone); everything is (re)installed into them each run.
@@ -48,6 +49,7 @@ export ORT_DYLIB_PATH
 step "format"
 cargo fmt --all --check
 (cd protocol/fuzz && cargo fmt --check)
+(cd onboard/fuzz && cargo fmt --check)
 
 step "clippy"
 cargo clippy --workspace --all-targets --locked -- -D warnings
@@ -89,20 +91,44 @@ step "trainer: binding, tests"
 LAKEPATROL_FIRMWARE_SIM="${CARGO_TARGET_DIR:-$PWD/target}/debug/firmware_sim" \
     "$venv/bin/python" -m pytest -q trainer_export/tests
 
+# One coverage-guided pass of a fuzz target: seeds from the real files,
+# a crash fails the run with the fuzzer's log.
+#   fuzz CRATE_DIR TARGET SECONDS MAX_LEN
+fuzz() {
+    local crate="$1" target="$2" seconds="$3" max_len="$4"
+    local target_dir
+    target_dir="${CARGO_TARGET_DIR:-$PWD/target}/fuzz-$(basename "$(dirname "$crate")")"
+    local corpus="$target_dir/corpus/$target"
+    (
+        cd "$crate"
+        log="$target_dir/$target.log"
+        if ! cargo fuzz run --sanitizer none -O --target-dir "$target_dir" "$target" "$corpus" -- \
+            -max_total_time="$seconds" -max_len="$max_len" -print_final_stats=1 >"$log" 2>&1; then
+            tail -n 60 "$log"
+            echo "fuzz: $target found a crash (artifact under $crate/artifacts)" >&2
+            exit 1
+        fi
+        echo "$target: $(grep -E '^stat::number_of_executed_units' "$log" | awk '{print $2}') runs in $seconds s, 0 crashes"
+    )
+}
+
+fuzz_root="${CARGO_TARGET_DIR:-$PWD/target}"
 step "fuzz: decode_frame for ${FUZZ_SECONDS:-60} s"
-fuzz_target_dir="${CARGO_TARGET_DIR:-$PWD/target}/fuzz"
-corpus="$fuzz_target_dir/corpus/decode_frame"
 (
     cd protocol/fuzz
-    cargo run --quiet --locked --target-dir "$fuzz_target_dir" --bin seed_corpus -- "$corpus"
-    log="$fuzz_target_dir/decode_frame.log"
-    if ! cargo fuzz run --sanitizer none -O --target-dir "$fuzz_target_dir" decode_frame "$corpus" -- \
-        -max_total_time="${FUZZ_SECONDS:-60}" -max_len=64 -print_final_stats=1 >"$log" 2>&1; then
-        tail -n 60 "$log"
-        echo "fuzz: decode_frame found a crash (artifact under protocol/fuzz/artifacts)" >&2
-        exit 1
-    fi
-    grep -E '^(Done|stat::number_of_executed_units|stat::average_exec_per_sec)' "$log"
+    cargo run --quiet --locked --target-dir "$fuzz_root/fuzz-protocol" --bin seed_corpus -- \
+        "$fuzz_root/fuzz-protocol/corpus/decode_frame"
 )
+fuzz protocol/fuzz decode_frame "${FUZZ_SECONDS:-60}" 64
+
+step "fuzz: the boat's other inputs, ${ONBOARD_FUZZ_SECONDS:-15} s each"
+(
+    cd onboard/fuzz
+    cargo run --quiet --locked --target-dir "$fuzz_root/fuzz-onboard" --bin seed_corpus -- \
+        "$fuzz_root/fuzz-onboard/corpus"
+)
+for target in boat_toml map_folder golden autopilot agent; do
+    fuzz onboard/fuzz "$target" "${ONBOARD_FUZZ_SECONDS:-15}" 65536
+done
 
 step "all checks passed"

@@ -88,20 +88,43 @@ pub fn load(dir: &Path) -> Result<MapFile, MapFileError> {
     } else {
         dir.to_path_buf()
     };
-    let toml_path = dir.join("map.toml");
-    let text = read(toml_path.clone())?;
-    let config: MapToml = toml::from_str(&text).map_err(|e| MapFileError::Config {
-        path: toml_path,
-        message: named(&text, &e),
-    })?;
+    // map.toml first: a folder without it is not a map at all.
+    let config = config(&dir, &read(dir.join("map.toml"))?)?;
     let mask = read(dir.join("mask.csv"))?;
     let importance = read(dir.join("importance.csv"))?;
+    build(dir, config, &mask, &importance)
+}
+
+/// Validates the three files of a map folder `dir` from their text (what
+/// [`load`] does after reading them; the fuzz target's entry).
+pub fn parse(
+    dir: &Path,
+    map_toml: &str,
+    mask: &str,
+    importance: &str,
+) -> Result<MapFile, MapFileError> {
+    build(dir.to_path_buf(), config(dir, map_toml)?, mask, importance)
+}
+
+fn config(dir: &Path, text: &str) -> Result<MapToml, MapFileError> {
+    toml::from_str(text).map_err(|e| MapFileError::Config {
+        path: dir.join("map.toml"),
+        message: named(text, &e),
+    })
+}
+
+fn build(
+    dir: PathBuf,
+    config: MapToml,
+    mask: &str,
+    importance: &str,
+) -> Result<MapFile, MapFileError> {
     let deploy: Vec<Cell> = config
         .deploy
         .iter()
         .map(|&[r, c]| Cell::new(r, c))
         .collect();
-    let map = Map::from_csv(&mask, &importance, &deploy, config.cell_size_m).map_err(|error| {
+    let map = Map::from_csv(mask, importance, &deploy, config.cell_size_m).map_err(|error| {
         MapFileError::Invalid {
             dir: dir.clone(),
             error,

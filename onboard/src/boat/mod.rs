@@ -10,7 +10,8 @@
 //! | --- | --- | --- |
 //! | [`map_file`], [`config`] | `std` | map folders and `boat.toml`, validated |
 //! | [`epoch`] | `std` | the boot epoch, durable across reboots and power cuts |
-//! | [`model`], [`golden`] | `tract` | the exported network under tract; golden vectors |
+//! | [`golden`] | `std` | golden-vector files (the reference outputs of a model) |
+//! | [`model`] | `tract` | the exported network under tract |
 //! | [`ort_runtime`] | `ort` | ONNX Runtime, the reference runtime of `verify-model` |
 //! | [`autopilot`] | `mavlink` | MAVLink 2 to ArduPilot: the boat's [`Vessel`](crate::core::ports::Vessel) |
 //! | [`links`] | `linux-hal` | UDP, a serial LoRa modem, an SX126x on spidev + GPIO |
@@ -19,7 +20,6 @@
 pub mod autopilot;
 pub mod config;
 pub mod epoch;
-#[cfg(feature = "tract")]
 pub mod golden;
 #[cfg(feature = "linux-hal")]
 pub mod links;

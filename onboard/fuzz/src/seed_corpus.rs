@@ -1,0 +1,126 @@
+//! Writes the seed corpus of every onboard fuzz target from the real files:
+//! `seed_corpus DIR` makes `DIR/<target>/` for each.
+
+use std::path::{Path, PathBuf};
+use std::{env, fs};
+
+use mavlink::dialects::ardupilotmega::{
+    BATTERY_STATUS_DATA, GLOBAL_POSITION_INT_DATA, HEARTBEAT_DATA, MavAutopilot, MavMessage,
+    MavModeFlag, MavState, MavType,
+};
+use mavlink::{MavHeader, MavlinkVersion, Message};
+use onboard::boat::golden::Golden;
+use onboard::protocol::{Message as Wire, vectors};
+use onboard_fuzz::SEPARATOR;
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) {
+    fs::create_dir_all(dir).expect("create corpus dir");
+    fs::write(dir.join(name), bytes).expect("write seed");
+}
+
+fn main() {
+    let out = PathBuf::from(env::args().nth(1).expect("usage: seed_corpus DIR"));
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    // boat.toml: the example of docs/deploy.md and a simulator mission's.
+    let deploy = fs::read_to_string(repo.join("docs/deploy.md")).expect("docs/deploy.md");
+    if let Some(example) = deploy
+        .split("```toml\n")
+        .nth(1)
+        .and_then(|s| s.split("```").next())
+    {
+        write(&out.join("boat_toml"), "deploy_md.toml", example.as_bytes());
+    }
+    write(
+        &out.join("boat_toml"),
+        "sim_hub.toml",
+        b"boat_id = 1\nfleet_size = 3\nfleet_id = 42\nfleet_key = \"000102030405060708090a0b0c0d0e0f\"\nmap = \"ypacarai_14x10\"\nmission_steps = 30\nlaunch = [[1, 4], [6, 1], [5, 6]]\n\n[timing]\nstep_ms = 900000\nslot_ms = 3000\nrepeats = 3\ndeadline_ms = 90000\n\n[link]\nkind = \"sim-hub\"\nhub = \"127.0.0.1:40000\"\n",
+    );
+    // Map folders: every shipped one, its three files joined.
+    for entry in fs::read_dir(repo.join("maps")).expect("maps/") {
+        let dir = entry.expect("a map folder").path();
+        if !dir.join("map.toml").is_file() {
+            continue;
+        }
+        let mut seed = fs::read(dir.join("map.toml")).expect("map.toml");
+        for file in ["mask.csv", "importance.csv"] {
+            seed.extend_from_slice(SEPARATOR);
+            seed.extend(fs::read(dir.join(file)).expect("a grid"));
+        }
+        let name = dir
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
+        write(&out.join("map_folder"), &name, &seed);
+    }
+    // Golden files: each shipped one cut to its first two samples (a
+    // whole one is larger than the fuzzer's inputs).
+    for entry in fs::read_dir(repo.join("models")).expect("models/") {
+        let path = entry.expect("a model file").path();
+        if path.extension().is_some_and(|e| e == "golden") {
+            let mut g = Golden::read(&path).expect("a shipped golden file");
+            let (n_in, n_out) = (g.input_len(), g.output_len());
+            g.inputs.truncate(2 * n_in);
+            g.outputs.truncate(2 * n_out);
+            g.header.count = 2;
+            g.header.rollout_count = 2;
+            g.header.random_count = 0;
+            let name = path
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .into_owned();
+            write(&out.join("golden"), &name, &g.to_bytes());
+        }
+    }
+    // MAVLink: what ArduPilot sends, as fields and as a byte stream.
+    let messages = [
+        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: 15,
+            mavtype: MavType::MAV_TYPE_SURFACE_BOAT,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+                | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
+            system_status: MavState::MAV_STATE_ACTIVE,
+            mavlink_version: 3,
+        }),
+        MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+            lat: -252_550_000,
+            lon: -573_850_000,
+            ..Default::default()
+        }),
+        MavMessage::BATTERY_STATUS(BATTERY_STATUS_DATA {
+            battery_remaining: 80,
+            time_remaining: 18_000,
+            ..Default::default()
+        }),
+    ];
+    let header = MavHeader {
+        system_id: 1,
+        component_id: 1,
+        sequence: 0,
+    };
+    let (mut fields, mut stream) = (Vec::new(), Vec::new());
+    for (op, m) in [(0u8, &messages[0]), (3, &messages[1]), (4, &messages[2])] {
+        let mut payload = [0u8; 255];
+        let n = m.ser(MavlinkVersion::V2, &mut payload);
+        fields.extend_from_slice(&[op | 8, 1, n as u8]);
+        fields.extend_from_slice(&payload[..n]);
+        mavlink::write_versioned_msg(&mut stream, MavlinkVersion::V2, header, m).expect("encode");
+    }
+    let mut seed = fields;
+    seed.extend_from_slice(SEPARATOR);
+    seed.extend_from_slice(&stream);
+    write(&out.join("autopilot"), "ardupilot", &seed);
+    // The agent: each vector's message from peer 1, then time passing.
+    let mut seed = Vec::new();
+    for v in vectors::all() {
+        let mut payload = [0u8; 64];
+        let n = v.message.encode(&mut payload).expect("encode");
+        seed.extend_from_slice(&[0, n as u8]);
+        seed.extend_from_slice(&payload[..n]);
+        seed.extend_from_slice(&[3, 1, 4]);
+    }
+    let _ = Wire::decode(&seed[2..]);
+    write(&out.join("agent"), "vectors", &seed);
+}
