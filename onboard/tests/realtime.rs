@@ -205,4 +205,9 @@ origin = [{}, {}]
         "{text}"
     );
     assert!(text.contains("mission over"), "{text}");
+    // The radio's own counters, once a step.
+    assert!(
+        text.contains("step 0: radio UartStats { sent: ") && text.contains("agent sent "),
+        "{text}"
+    );
 }

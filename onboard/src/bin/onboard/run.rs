@@ -164,18 +164,43 @@ fn wall_ms() -> u64 {
 /// How often the real-time loop looks at the radio and the autopilot.
 const TICK: Duration = Duration::from_millis(20);
 
+/// A real radio's own counters, logged by the boat once a step.
+trait Counters {
+    fn counters(&self) -> String;
+}
+
+impl Counters for onboard::boat::links::UdpRadio {
+    fn counters(&self) -> String {
+        format!("udp send errors {}", self.send_errors)
+    }
+}
+
+impl<U> Counters for onboard::core::radio::UartModem<U> {
+    fn counters(&self) -> String {
+        format!("{:?}", self.stats)
+    }
+}
+
+impl Counters for onboard::boat::links::LinuxSx126x {
+    fn counters(&self) -> String {
+        format!("{:?}", self.stats)
+    }
+}
+
 /// The agent on a real radio and the autopilot, on the system clock,
 /// until the mission ends.
 fn run_realtime(
     mut agent: BoatAgent,
-    mut radio: impl Radio,
+    mut radio: impl Radio + Counters,
     mut vessel: MavlinkVessel,
     cfg: &BoatConfig,
 ) -> Result<(), String> {
     let id = cfg.boat_id;
     let t = cfg.timing;
     let now = wall_ms();
-    let end = t.t0_ms + u64::from(cfg.mission_steps) * t.step_ms;
+    let end = t
+        .t0_ms
+        .saturating_add(u64::from(cfg.mission_steps).saturating_mul(t.step_ms));
     if now >= end {
         return Err(format!(
             "timing.t0_ms: the mission ({} steps from {} ms) ended at {end} ms, before now ({now} ms)",
@@ -186,11 +211,33 @@ fn run_realtime(
         eprintln!("onboard: boat {id}: joining the mission under way at {now} ms");
         agent.join_at(now);
     }
+    let step_of = |now: u64| now.saturating_sub(t.t0_ms) / t.step_ms.max(1);
+    let mut logged_step = step_of(now);
+    let mut last = *agent.stats();
     loop {
         let now = wall_ms();
         vessel.service(now);
         let next = agent.poll(now, &mut radio, &mut vessel);
         log_events(id, &mut agent, &mut vessel);
+        // Once a step: the radio's counters, and a dead radio said aloud.
+        if step_of(now) != logged_step {
+            let s = *agent.stats();
+            let failed = s.transmit_errors.wrapping_sub(last.transmit_errors);
+            if s.frames_sent == last.frames_sent && failed > 0 {
+                eprintln!(
+                    "onboard: boat {id}: RADIO NOT TRANSMITTING: no frame went out in step {logged_step}, {failed} refused or failed"
+                );
+            }
+            eprintln!(
+                "onboard: boat {id}: step {logged_step}: radio {}; agent sent {} frames, {failed} transmit errors, {} receive errors, accepted {} frames",
+                radio.counters(),
+                s.frames_sent.wrapping_sub(last.frames_sent),
+                s.receive_errors.wrapping_sub(last.receive_errors),
+                s.frames_accepted.wrapping_sub(last.frames_accepted),
+            );
+            logged_step = step_of(now);
+            last = s;
+        }
         if next.is_none() {
             eprintln!(
                 "onboard: boat {id}: mission over; the autopilot keeps the last waypoint ({:?})",
