@@ -175,6 +175,9 @@ fn a_power_cut_anywhere_in_an_epoch_write_never_stops_a_boot_or_reuses_an_epoch(
         trials += 1;
     }
     assert_eq!(trials, 3000);
+    eprintln!(
+        "{trials} trials, {cut_mid_write} cut inside the write, {corrupted} with a rotten copy"
+    );
     // The cut fell inside the write often enough to mean something.
     assert!(cut_mid_write > 1000, "{cut_mid_write}");
     assert!(corrupted > 300, "{corrupted}");

@@ -30,7 +30,8 @@ type BoatAgent = onboard::core::agent::Agent<
 #[command(
     name = "onboard",
     version,
-    about = "lakepatrol boat agent and field tools"
+    about = "lakepatrol boat agent and field tools",
+    after_help = "Exit codes: 0 success; 1 a model that fails verification; 2 invalid input (bad flags, key, frame or file), said in one line on stderr. Every input and its errors: docs/inputs.md."
 )]
 struct Cli {
     #[command(subcommand)]
