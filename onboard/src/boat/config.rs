@@ -162,33 +162,27 @@ impl TryFrom<LinkFields> for LinkToml {
                     keys.join(", ")
                 ));
             }
-            if !present && keys.contains(&key) {
-                return Err(format!(
-                    "{key}: missing; kind = {kind:?} needs {}",
-                    keys.join(", ")
-                ));
-            }
         }
-        // Every key of the kind is present: checked above.
-        let missing = || format!("kind = {kind:?}: a key is missing");
+        let missing =
+            |key: &str| format!("{key}: missing; kind = {kind:?} needs {}", keys.join(", "));
         Ok(match kind.as_str() {
             "sim-hub" => LinkToml::SimHub {
-                hub: f.hub.ok_or_else(missing)?,
+                hub: f.hub.ok_or_else(|| missing("hub"))?,
             },
             "udp" => LinkToml::Udp {
-                bind: f.bind.ok_or_else(missing)?,
-                peers: f.peers.ok_or_else(missing)?,
+                bind: f.bind.ok_or_else(|| missing("bind"))?,
+                peers: f.peers.ok_or_else(|| missing("peers"))?,
             },
             "uart-modem" => LinkToml::UartModem {
-                device: f.device.ok_or_else(missing)?,
-                baud: f.baud.ok_or_else(missing)?,
+                device: f.device.ok_or_else(|| missing("device"))?,
+                baud: f.baud.ok_or_else(|| missing("baud"))?,
             },
             _ => LinkToml::Sx126x {
-                spi: f.spi.ok_or_else(missing)?,
-                gpio_chip: f.gpio_chip.ok_or_else(missing)?,
-                busy_line: f.busy_line.ok_or_else(missing)?,
-                dio1_line: f.dio1_line.ok_or_else(missing)?,
-                reset_line: f.reset_line.ok_or_else(missing)?,
+                spi: f.spi.ok_or_else(|| missing("spi"))?,
+                gpio_chip: f.gpio_chip.ok_or_else(|| missing("gpio_chip"))?,
+                busy_line: f.busy_line.ok_or_else(|| missing("busy_line"))?,
+                dio1_line: f.dio1_line.ok_or_else(|| missing("dio1_line"))?,
+                reset_line: f.reset_line.ok_or_else(|| missing("reset_line"))?,
             },
         })
     }
