@@ -2,7 +2,8 @@
 //! reported and that boat is not merged; an agent never decides on a
 //! fleet it was not configured for; two boats that first meet after the
 //! boot's long frames (out of range until then) place each other within
-//! two steps, not at the next scheduled Hello.
+//! two steps, not at the next scheduled Hello; a boat whose radio failed
+//! or lost frames in a step says so in its next Report.
 
 mod common;
 
@@ -15,7 +16,7 @@ use onboard::core::fleet::ViewConfig;
 use onboard::core::pilot::{FallbackKind, Pilot};
 use onboard::core::ports::{Charge, ErrorKind, ErrorType, Radio, Vessel};
 use onboard::core::world::Map;
-use onboard::protocol::{Cell, FleetKey, MAX_FRAME_LEN};
+use onboard::protocol::{Cell, FleetKey, MAX_FRAME_LEN, RadioHealth};
 
 /// Every frame sent is heard by the other agent at once, except that
 /// frames to boat `i` sent before `open_from[i]` ms are lost.
@@ -359,4 +360,125 @@ fn port_failures_are_counted_and_logged_by_kind_not_swallowed() {
         step: 0,
         kind: ErrorKind::Link
     }));
+}
+
+/// Boat 0's radio between two agents: its transmissions in
+/// `[refuse_from, refuse_until)` ms are refused (every one, or every other
+/// one when `every_other`); everything else is as on [`Air`].
+struct Flaky<'a> {
+    end: End<'a>,
+    refuse_from: u64,
+    refuse_until: u64,
+    every_other: bool,
+    tried: &'a mut u32,
+}
+
+impl ErrorType for Flaky<'_> {
+    type Error = ErrorKind;
+}
+
+impl Radio for Flaky<'_> {
+    fn transmit(&mut self, now: u64, frame: &[u8]) -> Result<(), ErrorKind> {
+        *self.tried += 1;
+        let window = (self.refuse_from..self.refuse_until).contains(&now);
+        if window && (!self.every_other || self.tried.is_multiple_of(2)) {
+            return Err(ErrorKind::Busy);
+        }
+        let Ok(()) = self.end.transmit(now, frame);
+        Ok(())
+    }
+    fn receive(
+        &mut self,
+        now: u64,
+        buf: &mut [u8; MAX_FRAME_LEN],
+    ) -> Result<Option<usize>, ErrorKind> {
+        let Ok(r) = self.end.receive(now, buf);
+        Ok(r)
+    }
+}
+
+/// Runs boat 0 on a [`Flaky`] radio refusing in step `refuse_step`, and
+/// returns boat 1's `PeerRadio` events.
+fn peer_radio_events(refuse_step: u64, every_other: bool) -> Vec<Event> {
+    let map = map14();
+    let mut a = agent(config(0, [0; 4], &map), &map);
+    let mut b = agent(config(1, [0; 4], &map), &map);
+    let mut air = Air::default();
+    let mut boats = [
+        Boat {
+            cell: map.deploy_cells()[0],
+        },
+        Boat {
+            cell: map.deploy_cells()[1],
+        },
+    ];
+    let step = Timing::lora_default().step_ms;
+    let mut tried = 0;
+    let (mut next_a, mut next_b) = (Some(0), Some(0));
+    while next_a.is_some() || next_b.is_some() {
+        let now = next_a.unwrap_or(u64::MAX).min(next_b.unwrap_or(u64::MAX));
+        if next_a == Some(now) {
+            let mut radio = Flaky {
+                end: End {
+                    air: &mut air,
+                    me: 0,
+                },
+                refuse_from: refuse_step * step,
+                refuse_until: (refuse_step + 1) * step,
+                every_other,
+                tried: &mut tried,
+            };
+            next_a = a.poll(now, &mut radio, &mut boats[0]);
+        }
+        if next_b == Some(now) {
+            let mut radio = End {
+                air: &mut air,
+                me: 1,
+            };
+            next_b = b.poll(now, &mut radio, &mut boats[1]);
+        }
+    }
+    std::iter::from_fn(|| b.pop_event())
+        .filter(|e| matches!(e, Event::PeerRadio { .. }))
+        .collect()
+}
+
+#[test]
+fn a_radio_that_put_nothing_on_air_is_reported_failing_by_its_next_report() {
+    // Boat 0 sends nothing in step 1; its Report of step 2 says so, and
+    // its Report of step 3 (a clean step 2 behind it) says it recovered.
+    assert_eq!(
+        peer_radio_events(1, false),
+        [
+            Event::PeerRadio {
+                peer: 0,
+                step: 2,
+                radio: RadioHealth::Failing
+            },
+            Event::PeerRadio {
+                peer: 0,
+                step: 3,
+                radio: RadioHealth::Ok
+            },
+        ]
+    );
+}
+
+#[test]
+fn a_radio_that_lost_some_frames_is_reported_degraded() {
+    assert_eq!(
+        peer_radio_events(2, true),
+        [
+            Event::PeerRadio {
+                peer: 0,
+                step: 3,
+                radio: RadioHealth::Degraded
+            },
+            Event::PeerRadio {
+                peer: 0,
+                step: 4,
+                radio: RadioHealth::Ok
+            },
+        ]
+    );
 }

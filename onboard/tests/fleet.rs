@@ -7,7 +7,7 @@ mod common;
 use onboard::core::capacity::MAX_CELLS;
 use onboard::core::fleet::{FleetView, PeerStatus, ViewConfig};
 use onboard::core::world::{BoatMark, Map, VisitState};
-use onboard::protocol::{Cell, HISTORY_LEN, Health, Move, Report, Trace};
+use onboard::protocol::{Cell, HISTORY_LEN, Health, Move, RadioHealth, Report, Trace};
 
 use common::map14;
 
@@ -24,6 +24,7 @@ fn report(step: u8, cell: Cell, history: &[Move]) -> Report {
             next: Move::Stay,
             history: h,
         },
+        radio: RadioHealth::Ok,
     }
 }
 
@@ -85,12 +86,12 @@ fn the_newest_record_wins_by_sequence_number() {
     older.battery = 60;
     v.merge_report(&map, 2, 0x0001_0005, 3, &newer);
     v.merge_report(&map, 2, 0x0001_0004, 2, &older);
-    assert_eq!(v.record(2).unwrap().0, 40);
+    assert_eq!(v.record(2).unwrap().battery, 40);
     // A new boot epoch is a higher sequence number: it wins.
     let mut reboot = report(3, c, &[]);
     reboot.battery = 100;
     v.merge_report(&map, 2, 0x0002_0000, 3, &reboot);
-    assert_eq!(v.record(2).unwrap().0, 100);
+    assert_eq!(v.record(2).unwrap().battery, 100);
 }
 
 #[test]

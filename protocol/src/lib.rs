@@ -27,10 +27,10 @@ pub use error::Error;
 pub use frame::{Frame, FrameView, Header, MAX_FRAME_LEN, Receiver, SeqForm, Transmitter};
 pub use message::{
     Cell, CellVisit, DIGEST_CELLS, Farewell, FarewellReason, HISTORY_LEN, Health, Hello, MAX_BOATS,
-    Message, Move, Report, Trace, VisitDigest, nearest_step,
+    Message, Move, RadioHealth, Report, Trace, VisitDigest, nearest_step,
 };
 pub use mic::{FleetKey, MIC_LEN};
 
 /// The protocol version this build speaks (4 bits on air). Any change to a
 /// byte of any frame bumps it; see `docs/wire-format.md`.
-pub const PROTOCOL_VERSION: u8 = 1;
+pub const PROTOCOL_VERSION: u8 = 2;

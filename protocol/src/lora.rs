@@ -93,6 +93,22 @@ mod tests {
         );
     }
 
+    /// Worked by hand: the 17-byte Report (version 2) fills the same
+    /// symbol blocks as the 16-byte one did at every spreading factor, e.g.
+    /// SF9: 8·17 − 36 + 28 + 16 = 144 bits, exactly 4 blocks of 36;
+    /// SF12: 132 bits, ceil(132/40) = 4 blocks, as for 124 bits.
+    #[test]
+    fn the_radio_byte_costs_no_air_time() {
+        for sf in 7..=12 {
+            let p = LoraParams::eu868(sf);
+            assert_eq!(p.airtime(17), p.airtime(16), "SF{sf}");
+        }
+        assert_eq!(
+            LoraParams::eu868(9).airtime(17),
+            Duration::from_micros(164_864)
+        );
+    }
+
     #[test]
     fn low_data_rate_optimisation_starts_at_16_ms_symbols() {
         assert!(!LoraParams::eu868(10).low_data_rate_optimize());

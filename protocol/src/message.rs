@@ -157,6 +157,23 @@ impl Health {
     ];
 }
 
+/// How the sender's radio did in its last full step, as it reports
+/// itself: peers and the operator learn of a failing radio from the
+/// frames that still get through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[repr(u8)]
+pub enum RadioHealth {
+    /// Every frame it tried went out and receiving raised no error.
+    #[default]
+    Ok = 0,
+    /// Some frames went out; others were refused or failed (duty cycle,
+    /// busy channel, link or timeout), or receiving raised an error.
+    Degraded = 1,
+    /// It tried and not one frame went out: this report is the first to
+    /// get through since.
+    Failing = 2,
+}
+
 /// Health, fallback flag, intended next move and the last [`HISTORY_LEN`]
 /// moves of a boat, packed in 4 bytes on air.
 ///
@@ -256,7 +273,7 @@ impl<'de> Deserialize<'de> for Trace {
     }
 }
 
-/// What every boat sends every step (8 bytes of body, 16 on air).
+/// What every boat sends every step (9 bytes of body, 17 on air).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Report {
     /// Low 8 bits of the step this report is about.
@@ -266,12 +283,14 @@ pub struct Report {
     /// Remaining moves the battery allows, saturated at 255.
     pub battery: u8,
     pub trace: Trace,
+    /// How the sender's radio did in its last full step.
+    pub radio: RadioHealth,
 }
 
 impl Report {
     /// Largest postcard encoding of the body (it is also the smallest: a
     /// Report is fixed-size).
-    pub const MAX_SIZE: usize = 1 + 2 + 1 + 4;
+    pub const MAX_SIZE: usize = 1 + 2 + 1 + 4 + 1;
 }
 
 /// Why a boat says goodbye.

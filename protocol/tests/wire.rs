@@ -7,8 +7,8 @@ use protocol::frame::{
 };
 use protocol::{
     Cell, CellVisit, DIGEST_CELLS, Error, Farewell, FarewellReason, FleetKey, HISTORY_LEN, Health,
-    Hello, MAX_FRAME_LEN, MIC_LEN, Message, Move, PROTOCOL_VERSION, Receiver, Report, SeqForm,
-    Trace, Transmitter, VisitDigest, vectors,
+    Hello, MAX_FRAME_LEN, MIC_LEN, Message, Move, PROTOCOL_VERSION, RadioHealth, Receiver, Report,
+    SeqForm, Trace, Transmitter, VisitDigest, vectors,
 };
 
 const FLEET: u8 = vectors::FLEET;
@@ -28,6 +28,7 @@ fn sample_report(step: u8) -> Message {
             next: Move::S,
             history: [Move::N; HISTORY_LEN],
         },
+        radio: RadioHealth::Ok,
     })
 }
 
@@ -71,14 +72,14 @@ mod vectors_are_exact {
     }
 
     #[test]
-    fn a_report_seals_to_16_bytes_on_air() {
-        // 3 header bytes + 9 of postcard payload + 4 of MIC: the sealer's
+    fn a_report_seals_to_17_bytes_on_air() {
+        // 3 header bytes + 10 of postcard payload + 4 of MIC: the sealer's
         // length, not the pinned constant's.
         let v = vectors::report();
         let mut out = [0u8; MAX_FRAME_LEN];
         let len = frame::seal(&vectors::KEY, &v.header, &v.message, &mut out).unwrap();
-        assert_eq!(len, 16);
-        assert_eq!(v.message.encode(&mut [0u8; MAX_FRAME_LEN]).unwrap(), 9);
+        assert_eq!(len, 17);
+        assert_eq!(v.message.encode(&mut [0u8; MAX_FRAME_LEN]).unwrap(), 10);
     }
 }
 
@@ -108,9 +109,9 @@ mod sizes {
     }
 
     /// 14×10 map (rows 0..14, cols 0..10) and the 58×38 one: a Report is
-    /// fixed-size, so its frame is 16 bytes on both.
+    /// fixed-size, so its frame is 17 bytes on both.
     #[test]
-    fn report_is_16_bytes_on_air_for_14x10_and_58x38() {
+    fn report_is_17_bytes_on_air_for_14x10_and_58x38() {
         for (rows, cols) in [(14u8, 10u8), (58, 38)] {
             for row in 0..rows {
                 for col in 0..cols {
@@ -119,9 +120,10 @@ mod sizes {
                         cell: Cell { row, col },
                         battery: 255,
                         trace: worst_trace(),
+                        radio: RadioHealth::Failing,
                     });
                     assert_eq!(payload_len(&m), 1 + Report::MAX_SIZE);
-                    assert_eq!(frame_len(&m, SeqForm::Short), 16);
+                    assert_eq!(frame_len(&m, SeqForm::Short), 17);
                 }
             }
         }
@@ -134,6 +136,7 @@ mod sizes {
             cell: Cell { row: 255, col: 255 },
             battery: 255,
             trace: worst_trace(),
+            radio: RadioHealth::Failing,
         });
         let farewell = Message::Farewell(Farewell {
             step: 255,
@@ -207,16 +210,26 @@ fn arb_cell() -> impl Strategy<Value = Cell> {
 
 fn arb_message() -> impl Strategy<Value = Message> {
     prop_oneof![
-        (any::<u8>(), arb_cell(), any::<u8>(), arb_trace()).prop_map(
-            |(step, cell, battery, trace)| {
+        (
+            any::<u8>(),
+            arb_cell(),
+            any::<u8>(),
+            arb_trace(),
+            prop_oneof![
+                Just(RadioHealth::Ok),
+                Just(RadioHealth::Degraded),
+                Just(RadioHealth::Failing)
+            ]
+        )
+            .prop_map(|(step, cell, battery, trace, radio)| {
                 Message::Report(Report {
                     step,
                     cell,
                     battery,
                     trace,
+                    radio,
                 })
-            }
-        ),
+            }),
         (
             any::<u8>(),
             arb_cell(),
@@ -448,6 +461,14 @@ mod rejections {
         );
         assert_eq!(
             Message::decode(&payload[..n - 1]),
+            Err(Error::DecodeMalformedPayload)
+        );
+        // A radio health past Failing (the body's last byte).
+        let mut unknown_radio = payload;
+        assert_eq!(unknown_radio[n - 1], RadioHealth::Ok as u8);
+        unknown_radio[n - 1] = 3;
+        assert_eq!(
+            Message::decode(&unknown_radio[..n]),
             Err(Error::DecodeMalformedPayload)
         );
         // A base-9 move word no trace packs to.

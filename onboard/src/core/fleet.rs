@@ -17,7 +17,7 @@
 //!   that floor, so a digest heard twice, or overlapping visits learned
 //!   later from histories, never counts anything twice.
 
-use protocol::{Cell, CellVisit, DIGEST_CELLS, Health, Move, Report, VisitDigest};
+use protocol::{Cell, CellVisit, DIGEST_CELLS, Health, Move, RadioHealth, Report, VisitDigest};
 
 use crate::core::capacity::{MAX_BOATS, MAX_CELLS};
 use crate::core::world::path::{UNREACHABLE, distances_to};
@@ -41,15 +41,25 @@ pub enum PeerStatus {
     Unknown,
 }
 
+/// What a peer last said of itself in a Report (or its Farewell).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PeerRecord {
+    /// Moves its battery allows, saturated at 255.
+    pub battery: u8,
+    pub health: Health,
+    /// It is deciding with its fallback policy.
+    pub fallback: bool,
+    /// How its radio did in its last full step.
+    pub radio: RadioHealth,
+}
+
 #[derive(Debug, Clone, Copy)]
 struct Peer {
     /// The newest confirmed position: (step, cell).
     known: Option<(u32, Cell)>,
     /// Highest sequence number whose record was taken.
     last_seq: Option<u32>,
-    battery: u8,
-    health: Health,
-    fallback: bool,
+    record: PeerRecord,
     /// Announced dead (Farewell or a Dead health) from this step on.
     dead_since: Option<u32>,
     /// Positions by step: `track[s % TRACK] = Some((s, cell))`, each one a
@@ -64,9 +74,12 @@ impl Peer {
         Peer {
             known: None,
             last_seq: None,
-            battery: 0,
-            health: Health::Active,
-            fallback: false,
+            record: PeerRecord {
+                battery: 0,
+                health: Health::Active,
+                fallback: false,
+                radio: RadioHealth::Ok,
+            },
             dead_since: None,
             track: [None; TRACK],
             uncooperative: false,
@@ -287,9 +300,12 @@ impl FleetView {
             return merged;
         }
         peer.last_seq = Some(seq);
-        peer.battery = report.battery;
-        peer.health = report.trace.health;
-        peer.fallback = report.trace.fallback;
+        peer.record = PeerRecord {
+            battery: report.battery,
+            health: report.trace.health,
+            fallback: report.trace.fallback,
+            radio: report.radio,
+        };
         if report.trace.health == Health::Dead {
             peer.dead_since.get_or_insert(step);
         }
@@ -304,7 +320,7 @@ impl FleetView {
         self.record_position(map, sender, step, cell);
         let peer = &mut self.peers[sender];
         peer.dead_since = Some(peer.dead_since.map_or(step, |d| d.min(step)));
-        peer.health = Health::Dead;
+        peer.record.health = Health::Dead;
     }
 
     /// This boat itself has stopped for good at `step`.
@@ -494,10 +510,10 @@ impl FleetView {
         any
     }
 
-    /// The newest record of `boat`: (battery, health, running its fallback).
-    pub fn record(&self, boat: usize) -> Option<(u8, Health, bool)> {
+    /// The newest record `boat` sent of itself.
+    pub fn record(&self, boat: usize) -> Option<PeerRecord> {
         let p = self.peers.get(boat)?;
-        p.last_seq.map(|_| (p.battery, p.health, p.fallback))
+        p.last_seq.map(|_| p.record)
     }
 
     /// The step `boat` announced its end at, if it did (Farewell or Dead).

@@ -28,8 +28,8 @@ pub use timing::Timing;
 
 use protocol::{
     Cell, Error as WireError, Farewell, FarewellReason, FrameView, HISTORY_LEN, Health, Hello,
-    MAX_FRAME_LEN, Message, Move, PROTOCOL_VERSION, Receiver, Report, Trace, Transmitter,
-    nearest_step,
+    MAX_FRAME_LEN, Message, Move, PROTOCOL_VERSION, RadioHealth, Receiver, Report, Trace,
+    Transmitter, nearest_step,
 };
 
 use crate::core::capacity::{MAX_BOATS, MAX_CELLS};
@@ -60,6 +60,43 @@ struct Own {
     hello_sent: bool,
     /// The step of our last Hello on air.
     last_hello: Option<u32>,
+    /// How our radio did in the last full step (sent in our Reports).
+    radio: RadioHealth,
+    /// The radio counters at the start of this step.
+    radio_mark: RadioMark,
+}
+
+/// The agent's radio counters at the start of a step.
+#[derive(Debug, Clone, Copy, Default)]
+struct RadioMark {
+    sent: u32,
+    transmit_errors: u32,
+    receive_errors: u32,
+}
+
+impl RadioMark {
+    fn of(stats: &Stats) -> RadioMark {
+        RadioMark {
+            sent: stats.frames_sent,
+            transmit_errors: stats.transmit_errors,
+            receive_errors: stats.receive_errors,
+        }
+    }
+
+    /// How the radio did between `self` and `now`: failing when it tried
+    /// and nothing went out, degraded when anything was refused or failed.
+    fn health_until(self, now: RadioMark) -> RadioHealth {
+        let sent = now.sent.wrapping_sub(self.sent);
+        let refused = now.transmit_errors.wrapping_sub(self.transmit_errors);
+        let receive = now.receive_errors.wrapping_sub(self.receive_errors);
+        if refused > 0 && sent == 0 {
+            RadioHealth::Failing
+        } else if refused > 0 || receive > 0 {
+            RadioHealth::Degraded
+        } else {
+            RadioHealth::Ok
+        }
+    }
 }
 
 /// One boat's agent: its view of the fleet, its pilot, its radio state.
@@ -173,6 +210,8 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                 fallback: false,
                 hello_sent: false,
                 last_hello: None,
+                radio: RadioHealth::Ok,
+                radio_mark: RadioMark::default(),
             },
             step: 0,
             boot_step: 0,
@@ -341,8 +380,17 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
         match frame.message {
             Message::Report(r) => {
                 if let Some(step) = nearest_step(r.step, self.step) {
-                    self.view
+                    let before = self.view.record(boat).map_or(RadioHealth::Ok, |p| p.radio);
+                    let merged = self
+                        .view
                         .merge_report(map, boat, frame.header.seq, step, &r);
+                    if !merged.stale && r.radio != before {
+                        self.event(Event::PeerRadio {
+                            peer: sender,
+                            step,
+                            radio: r.radio,
+                        });
+                    }
                 }
             }
             Message::Farewell(f) => {
@@ -379,6 +427,10 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
 
     fn sense(&mut self, vessel: &mut impl Vessel) {
         let k = self.step;
+        // The step that just ended (or, after a join, the time since boot).
+        let mark = RadioMark::of(&self.stats);
+        self.own.radio = self.own.radio_mark.health_until(mark);
+        self.own.radio_mark = mark;
         let fix = vessel.position();
         if fix.is_none() {
             self.event(Event::NoFix { step: k });
@@ -493,10 +545,11 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                     next: Move::Stay,
                     history: self.own.history,
                 },
+                radio: self.own.radio,
             }),
         };
         // For the first steps after boot the first copy goes in the long
-        // form (19 bytes, not 16): a peer that missed every long frame so
+        // form (20 bytes, not 17): a peer that missed every long frame so
         // far could not place our short sequence numbers until our next Hello.
         let long = first_slot && k < self.boot_step + HELLO_EVERY;
         self.send(now_ms, radio, &message, long);
@@ -526,7 +579,10 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                     }
                 }
                 PeerStatus::Dead if !matches!(was, PeerStatus::Dead) && boat != me => {
-                    let announced = self.view.record(boat).is_some_and(|r| r.1 == Health::Dead)
+                    let announced = self
+                        .view
+                        .record(boat)
+                        .is_some_and(|r| r.health == Health::Dead)
                         || self.view.farewell(boat).is_some();
                     if !announced {
                         self.event(Event::PeerPresumedDead { peer, step: k });

@@ -1,7 +1,7 @@
 //! What an agent tells its caller: counters for the log and the mission
 //! report ([`Stats`]), and the [`Event`]s a boat must log.
 
-use protocol::Error as WireError;
+use protocol::{Error as WireError, RadioHealth};
 
 use crate::core::ports::ErrorKind;
 
@@ -104,6 +104,13 @@ pub enum Event {
     PeerPresumedDead {
         peer: u8,
         step: u32,
+    },
+    /// A peer's Report says its radio health changed (from `Ok` when it
+    /// was never heard): a failing radio is known to the fleet.
+    PeerRadio {
+        peer: u8,
+        step: u32,
+        radio: RadioHealth,
     },
     /// A peer said farewell.
     PeerFarewell {
