@@ -16,8 +16,9 @@ use onboard::core::world::observation::View;
 use onboard::core::world::reward::mean_weighted_idleness;
 use protocol::Move;
 
-use crate::env::{ConfigError, Env, EnvConfig, StepOutcome, episode_seed};
+use crate::env::{ConfigError, Env, EnvConfig, episode_seed};
 use crate::policy::{RolloutPolicy, SimPolicy};
+use onboard::core::world::step::StepOutcome;
 
 /// Which observations the batch writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -225,8 +226,9 @@ impl BatchEnv {
                 run.collisions += u32::from(e.collision.is_some());
                 run.illegal += u32::from(e.illegal);
             }
-            dones[k] = outcome.done;
-            if outcome.done {
+            let done = self.envs[k].done();
+            dones[k] = done;
+            if done {
                 let env = &self.envs[k];
                 finished.push(Finished {
                     env: k,

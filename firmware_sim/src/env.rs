@@ -1,29 +1,21 @@
 //! The centralised environment: the lake's ground truth, as the seed
 //! paper's simulator, with every random draw seeded.
 //!
-//! One step (`docs/environment.md` has the full rule list):
-//! 1. every live boat's commanded move fails with probability `p` into a
-//!    uniformly drawn one of the 8 moves (both draws are made for every
-//!    live boat every step, so the random stream does not depend on the
-//!    policy: all policies see the same failures for the same seed);
-//! 2. a move onto land or off the grid is illegal: the boat stays, −5;
-//! 3. collisions, resolved until no new one appears: two boats with the
-//!    same target (both stay, −5 each), two boats swapping cells (both stay,
-//!    −5 each), a boat moving into the cell of a boat that stays (the mover
-//!    stays, −5);
-//! 4. a boat that travelled earns eq. (6) at its new cell (state before
-//!    this step's visits), −0.1 more for a diagonal; a boat that stays by
-//!    command earns 0; a dead boat earns 0;
-//! 5. every live boat samples its cell (idleness 0, importance −20 %);
-//! 6. batteries: each step costs a live boat one move; at zero it is dead
-//!    for good and an obstacle.
+//! One step (`docs/environment.md` has the full rule list): every live
+//! boat's commanded move fails with probability `p` into a uniformly drawn
+//! one of the 8 moves (both draws are made for every live boat every step,
+//! so the random stream does not depend on the policy: all policies see
+//! the same failures for the same seed); then the core's rules
+//! (`onboard::core::world::step`: legality, collisions, reward, sampling,
+//! battery) play the executed moves. This module keeps the ground truth
+//! and the draws; it writes no rule of its own.
 
 use std::fmt;
 use std::sync::Arc;
 
 use onboard::core::capacity::MAX_BOATS;
 use onboard::core::world::observation::{View, observation_len, write_observation};
-use onboard::core::world::reward::{COLLISION_PENALTY, ILLEGAL_MOVE_PENALTY, travel_reward};
+use onboard::core::world::step::{self, Boat, StepOutcome};
 use onboard::core::world::{BoatMark, Map, VisitState};
 use protocol::{Cell, Move};
 use rand::{RngExt, SeedableRng};
@@ -131,46 +123,6 @@ impl fmt::Display for ConfigError {
 }
 
 impl std::error::Error for ConfigError {}
-
-/// The kinds of collision of the rules.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-pub enum CollisionKind {
-    SameTarget,
-    Swap,
-    IntoStayer,
-}
-
-/// What happened to one boat in one step.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct BoatEvents {
-    /// The commanded move failed into a random one.
-    pub failed: bool,
-    /// The executed move would have left the lake.
-    pub illegal: bool,
-    pub collision: Option<CollisionKind>,
-    /// The battery ended this step.
-    pub died: bool,
-}
-
-/// The result of one step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepOutcome {
-    pub rewards: [f32; MAX_BOATS],
-    pub events: [BoatEvents; MAX_BOATS],
-    /// The move each boat executed (after failures; `Stay` when it did not
-    /// travel: dead, illegal, collided or commanded to stay).
-    pub travelled: [Move; MAX_BOATS],
-    pub done: bool,
-}
-
-/// One boat of the ground truth.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Boat {
-    pub cell: Cell,
-    /// Moves left; `None` when batteries are off.
-    pub battery: Option<u32>,
-    pub dead: bool,
-}
 
 /// The seed of episode `k` of a run seeded `base` (SplitMix64 of both), so
 /// episodes are independent yet reproducible one by one.
@@ -353,109 +305,27 @@ impl Env {
         if self.done() {
             return Err(ConfigError::MissionOver);
         }
-        let t = self.t;
-        let mut out = StepOutcome {
-            rewards: [0.0; MAX_BOATS],
-            events: [BoatEvents::default(); MAX_BOATS],
-            travelled: [Move::Stay; MAX_BOATS],
-            done: false,
-        };
         let mut executed = [Move::Stay; MAX_BOATS];
-        let mut target = [Cell::new(0, 0); MAX_BOATS];
-        let mut moving = [false; MAX_BOATS];
-        let mut penalised = [false; MAX_BOATS];
-
-        // 1–2: failures and legality.
-        for i in 0..n {
-            let boat = self.boats[i];
-            target[i] = boat.cell;
+        let mut failed = [false; MAX_BOATS];
+        for (i, boat) in self.boats.iter().enumerate() {
             if boat.dead {
                 continue;
             }
-            let fails = self.rng.random::<f64>() < self.cfg.failure_probability;
+            failed[i] = self.rng.random::<f64>() < self.cfg.failure_probability;
             let random_move = Move::ACTIONS[self.rng.random_range(0..8u32) as usize];
-            executed[i] = if fails { random_move } else { moves[i] };
-            out.events[i].failed = fails;
-            if executed[i] == Move::Stay {
-                continue;
-            }
-            match self.map.target(boat.cell, executed[i]) {
-                Some(to) => {
-                    target[i] = to;
-                    moving[i] = true;
-                }
-                None => {
-                    out.events[i].illegal = true;
-                    out.rewards[i] = ILLEGAL_MOVE_PENALTY;
-                    penalised[i] = true;
-                }
-            }
+            executed[i] = if failed[i] { random_move } else { moves[i] };
         }
-
-        // 3: collisions, until no new stayer appears.
-        loop {
-            let mut stops = [None::<CollisionKind>; MAX_BOATS];
-            for i in (0..n).filter(|&i| moving[i]) {
-                for j in (0..n).filter(|&j| j != i) {
-                    let b_i = self.boats[i].cell;
-                    let b_j = self.boats[j].cell;
-                    let kind = if moving[j] && target[j] == target[i] {
-                        Some(CollisionKind::SameTarget)
-                    } else if moving[j] && target[i] == b_j && target[j] == b_i {
-                        Some(CollisionKind::Swap)
-                    } else if !moving[j] && target[i] == b_j {
-                        Some(CollisionKind::IntoStayer)
-                    } else {
-                        None
-                    };
-                    if kind.is_some() && stops[i].is_none() {
-                        stops[i] = kind;
-                    }
-                }
-            }
-            if stops.iter().all(Option::is_none) {
-                break;
-            }
-            for i in 0..n {
-                if let Some(kind) = stops[i] {
-                    moving[i] = false;
-                    target[i] = self.boats[i].cell;
-                    out.events[i].collision = Some(kind);
-                    out.rewards[i] = COLLISION_PENALTY;
-                    penalised[i] = true;
-                }
-            }
+        let mut out = step::step(
+            &self.map,
+            &mut self.visits,
+            self.t,
+            &mut self.boats,
+            &executed[..n],
+        );
+        for (events, &f) in out.events.iter_mut().zip(&failed) {
+            events.failed = f;
         }
-
-        // 4: rewards of travel, from the state before this step's visits.
-        for i in (0..n).filter(|&i| moving[i]) {
-            if let Some(index) = self.map.index(target[i]) {
-                out.rewards[i] = travel_reward(&self.map, &self.visits, index, t, executed[i]);
-            }
-            out.travelled[i] = executed[i];
-        }
-        debug_assert!((0..n).all(|i| !(moving[i] && penalised[i])));
-
-        // 5–6: move, sample, spend battery.
-        let now = t + 1;
-        for (i, (boat, &to)) in self.boats.iter_mut().zip(&target).enumerate() {
-            if boat.dead {
-                continue;
-            }
-            boat.cell = to;
-            if let Some(index) = self.map.index(boat.cell) {
-                self.visits.visit(index, now);
-            }
-            if let Some(moves_left) = boat.battery.as_mut() {
-                *moves_left = moves_left.saturating_sub(1);
-                if *moves_left == 0 {
-                    boat.dead = true;
-                    out.events[i].died = true;
-                }
-            }
-        }
-        self.t = now;
-        out.done = self.done();
+        self.t += 1;
         Ok(out)
     }
 }

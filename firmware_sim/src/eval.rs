@@ -8,8 +8,9 @@ use onboard::core::world::reward::mean_weighted_idleness;
 use protocol::{Cell, Move};
 use serde::Serialize;
 
-use crate::env::{CollisionKind, ConfigError, Env, EnvConfig, episode_seed};
+use crate::env::{ConfigError, Env, EnvConfig, episode_seed};
 use crate::policy::SimPolicy;
+use onboard::core::world::step::CollisionKind;
 
 /// One episode, summarised.
 #[derive(Debug, Clone, Serialize)]

@@ -5,11 +5,10 @@ mod common;
 use std::sync::Arc;
 
 use firmware_sim::batch::{BatchEnv, BatchView};
-use firmware_sim::env::{
-    Charges, CollisionKind, ConfigError, Deploy, Env, EnvConfig, episode_seed,
-};
+use firmware_sim::env::{Charges, ConfigError, Deploy, Env, EnvConfig, episode_seed};
 use onboard::core::world::Map;
 use onboard::core::world::observation::View;
+use onboard::core::world::step::CollisionKind;
 use protocol::{Cell, Move};
 
 /// A 7×7 grid: land border, 5×5 water inside with importance 0.1·(row+col)/…
