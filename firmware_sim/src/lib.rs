@@ -1,7 +1,7 @@
 //! The host-side simulator everything is checked against: the lake's ground
 //! truth ([`env`]), its batched form for the trainer ([`batch`]), the
 //! baselines ([`policy`]), evaluation in the paper's Table-3 form
-//! ([`eval`]), pictures ([`plot`]) and the throughput benchmark ([`bench`]);
+//! ([`eval`]) and paired between policies ([`compare`]), pictures ([`plot`]) and the throughput benchmark ([`bench`]);
 //! with the `missions` feature, the LoRa channel's missions of real agents
 //! ([`mission`], [`loopback`] with the ArduPilot stand-in [`autopilot_sim`])
 //! and the loss sweep ([`sweep`]). [`maps`] finds the repository's maps.
@@ -11,6 +11,7 @@ pub mod autopilot_sim;
 pub mod batch;
 pub mod bench;
 pub mod channel;
+pub mod compare;
 pub mod env;
 pub mod eval;
 #[cfg(feature = "missions")]

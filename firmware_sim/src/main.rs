@@ -32,6 +32,9 @@ struct Cli {
 enum Command {
     /// Run a policy for many seeded episodes; print a Table-3 row.
     Evaluate(EvaluateArgs),
+    /// Several policies on the same episodes: R̄, μ̄ and the paired
+    /// difference to the references with a 95 % interval.
+    Compare(CompareArgs),
     /// Environment throughput (no neural network), agent-steps per second.
     Bench(BenchArgs),
     /// Write the observations of one scripted episode (a cross-check for
@@ -183,6 +186,73 @@ struct EvaluateArgs {
 }
 
 #[derive(Args)]
+struct CompareArgs {
+    #[command(flatten)]
+    world: WorldArgs,
+    /// The policies, comma-separated (as for evaluate --policy).
+    #[arg(long, value_delimiter = ',', default_value = "lawnmower,greedy")]
+    policies: Vec<String>,
+    /// The policies every other one is paired with (those in --policies).
+    #[arg(long, value_delimiter = ',', default_value = "lawnmower,greedy")]
+    references: Vec<String>,
+    #[arg(long, default_value_t = 1000)]
+    episodes: u64,
+    #[arg(long, default_value_t = 11)]
+    seed: u64,
+    /// Threads (episodes in parallel; the results do not depend on it).
+    #[arg(long, default_value_t = 2)]
+    jobs: usize,
+    /// Print the JSON report (every episode's R and μ) instead of the tables.
+    #[arg(long)]
+    json: bool,
+}
+
+fn compare(args: CompareArgs) -> Result<(), String> {
+    let (map, name, cfg) = load(&args.world)?;
+    let mut runs = Vec::new();
+    for p in &args.policies {
+        let make = |env: &firmware_sim::env::Env| policy::by_name(p, env);
+        let run = firmware_sim::compare::run_policy(
+            &map,
+            &cfg,
+            &make,
+            args.episodes,
+            args.seed,
+            args.jobs,
+        )?;
+        eprintln!("{}: {:.1} s", run.policy, run.seconds);
+        runs.push(run);
+    }
+    // References by the name their runs carry (`planner` is `planner:3000`).
+    let env = firmware_sim::env::Env::new(map.clone(), cfg.clone(), args.seed)
+        .map_err(|e| e.to_string())?;
+    let reference_names = args
+        .references
+        .iter()
+        .map(|r| policy::by_name(r, &env).map(|p| p.name()))
+        .collect::<Result<Vec<_>, String>>()?;
+    let references: Vec<&str> = reference_names.iter().map(String::as_str).collect();
+    let report = firmware_sim::compare::Comparison {
+        map: name,
+        agents: cfg.agents,
+        episodes: args.episodes,
+        seed: args.seed,
+        batteries: cfg.batteries,
+        paired: firmware_sim::compare::pair(&runs, &references),
+        runs,
+    };
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&report).map_err(|e| e.to_string())?
+        );
+    } else {
+        print!("{}", report.markdown());
+    }
+    Ok(())
+}
+
+#[derive(Args)]
 struct BenchArgs {
     #[command(flatten)]
     world: WorldArgs,
@@ -205,21 +275,9 @@ fn load(world: &WorldArgs) -> Result<(Arc<onboard::core::world::Map>, String, En
 
 fn evaluate(args: EvaluateArgs) -> Result<(), String> {
     let (map, name, cfg) = load(&args.world)?;
-    let mut policy: Box<dyn policy::SimPolicy> = if args.policy.ends_with(".onnx") {
-        let env = firmware_sim::env::Env::new(map.clone(), cfg.clone(), args.seed)
-            .map_err(|e| e.to_string())?;
-        Box::new(
-            policy::ModelPolicy::load(std::path::Path::new(&args.policy), &env)
-                .map_err(|e| format!("--policy {}: {e}", args.policy))?,
-        )
-    } else {
-        policy::baseline(&args.policy).ok_or_else(|| {
-            format!(
-                "unknown --policy {:?}: expected lawnmower, greedy, random, rollout[:SAMPLES ≥ 1] or a FILE.onnx",
-                args.policy
-            )
-        })?
-    };
+    let env = firmware_sim::env::Env::new(map.clone(), cfg.clone(), args.seed)
+        .map_err(|e| e.to_string())?;
+    let mut policy = policy::by_name(&args.policy, &env)?;
     let max_w = cfg.mission_steps;
     let report = eval::evaluate(
         map.clone(),
@@ -501,6 +559,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Evaluate(args) => evaluate(args),
+        Command::Compare(args) => compare(args),
         Command::Bench(args) => run_bench(args),
         Command::Rollout(args) => rollout(args),
         Command::Mission(args) => run_mission(args),

@@ -3,6 +3,7 @@
 
 use onboard::core::baseline::{LawnMower, greedy_moves};
 use onboard::core::pilot::{Decision, FallbackKind, Pilot, Situation};
+use onboard::core::planner::{Planner, PlannerConfig, Start};
 use protocol::Move;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -193,10 +194,62 @@ impl SimPolicy for RolloutPolicy {
     }
 }
 
-/// A baseline by name: `lawnmower`, `greedy`, `random`, or `rollout` (the
-/// planner, [`RolloutPolicy::DEFAULT_SAMPLES`] rollouts per move;
-/// `rollout:K` for K, at least one).
+/// The boat's fleet planner (`onboard::core::planner`) on the ground
+/// truth's state: what a boat with a perfect view of the fleet decides.
+/// Seeded from the episode seed, so a run is reproducible.
+#[derive(Debug)]
+pub struct PlannerPolicy {
+    planner: Planner,
+    seed: u64,
+}
+
+impl PlannerPolicy {
+    pub fn new(config: PlannerConfig) -> PlannerPolicy {
+        PlannerPolicy {
+            planner: Planner::new(config),
+            seed: 0,
+        }
+    }
+}
+
+impl SimPolicy for PlannerPolicy {
+    fn name(&self) -> String {
+        format!("planner:{}", self.planner.config().iterations)
+    }
+
+    fn reset(&mut self, _env: &Env, seed: u64) {
+        self.seed = seed;
+    }
+
+    fn act(&mut self, env: &Env, out: &mut [Move]) {
+        let start = Start {
+            map: env.map(),
+            visits: env.visits(),
+            t: env.t(),
+            boats: env.boats(),
+            failure_probability: env.config().failure_probability as f32,
+        };
+        let steps_left = env.config().mission_steps.saturating_sub(env.t());
+        self.planner
+            .plan(&start, steps_left, None, self.seed, &mut || false, out);
+    }
+}
+
+/// A baseline by name: `lawnmower`, `greedy`, `random`, `rollout` (the
+/// ground-truth rollout planner, [`RolloutPolicy::DEFAULT_SAMPLES`]
+/// rollouts per move; `rollout:K` for K, at least one) or `planner` (the
+/// boat's fleet planner at its default budget; `planner:I` for I
+/// iterations).
 pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
+    if let Some(i) = name.strip_prefix("planner:") {
+        return match i.parse::<u32>() {
+            Ok(iterations) => Some(Box::new(PlannerPolicy::new(PlannerConfig {
+                iterations,
+                ..PlannerConfig::default()
+            }))),
+            _ => None,
+        };
+    }
     if let Some(k) = name.strip_prefix("rollout:") {
         return match k.parse::<u64>() {
             Ok(k) if k >= 1 => Some(Box::new(RolloutPolicy::new(k))),
@@ -208,6 +261,7 @@ pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
         "greedy" => Some(Box::new(GreedyPolicy)),
         "random" => Some(Box::new(RandomPolicy::default())),
         "rollout" => Some(Box::new(RolloutPolicy::new(RolloutPolicy::DEFAULT_SAMPLES))),
+        "planner" => Some(Box::new(PlannerPolicy::new(PlannerConfig::default()))),
         _ => None,
     }
 }
@@ -276,4 +330,19 @@ impl SimPolicy for ModelPolicy {
             Decision::Fallback(_) => {}
         }
     }
+}
+
+/// A policy by name: a [`baseline`] or an exported model `FILE.onnx`
+/// (checked against `env`'s map and fleet).
+pub fn by_name(name: &str, env: &Env) -> Result<Box<dyn SimPolicy>, String> {
+    if name.ends_with(".onnx") {
+        return ModelPolicy::load(std::path::Path::new(name), env)
+            .map(|m| Box::new(m) as Box<dyn SimPolicy>)
+            .map_err(|e| format!("--policy {name}: {e}"));
+    }
+    baseline(name).ok_or_else(|| {
+        format!(
+            "unknown --policy {name:?}: expected lawnmower, greedy, random, rollout[:SAMPLES ≥ 1], planner[:ITERATIONS] or a FILE.onnx"
+        )
+    })
 }

@@ -7,8 +7,8 @@
 //! ([`capacity`]) and every index is checked.
 //!
 //! Layers, bottom up: [`capacity`] and [`ports`]; the lake [`world`]; the
-//! [`baseline`] policies and the [`policy`] interface; the [`pilot`] (one
-//! decision) and the [`fleet`] view; the [`agent`] over them all. The
+//! [`baseline`] policies, the [`policy`] interface and the fleet
+//! [`planner`]; the [`pilot`] (one decision) and the [`fleet`] view; the [`agent`] over them all. The
 //! [`radio`] drivers implement [`ports::Radio`] and know nothing of the
 //! agent.
 
@@ -17,6 +17,7 @@ pub mod baseline;
 pub mod capacity;
 pub mod fleet;
 pub mod pilot;
+pub mod planner;
 pub mod policy;
 pub mod ports;
 pub mod radio;

@@ -1,0 +1,213 @@
+//! Paired evaluation: every policy plays the same episodes (the same
+//! seeds, so the same deploy cells, charges and move-failure draws: the
+//! environment draws them whatever the policy does), and each policy is
+//! compared with each reference by the per-episode difference of R, with
+//! a 95 % confidence interval. Episodes run on several threads; the
+//! results are those of a serial run, episode by episode.
+
+use std::sync::Arc;
+
+use onboard::core::world::Map;
+use serde::Serialize;
+
+use crate::env::{ConfigError, Env, EnvConfig, episode_seed};
+use crate::eval::run_episode;
+use crate::policy::SimPolicy;
+
+/// R and μ of one policy on every episode, in episode order.
+#[derive(Debug, Clone, Serialize)]
+pub struct PolicyRun {
+    pub policy: String,
+    pub rewards: Vec<f32>,
+    pub mus: Vec<f32>,
+    /// Wall time of the whole run (all threads), seconds.
+    pub seconds: f64,
+}
+
+/// A mean and the half-width of its 95 % confidence interval (normal
+/// approximation: 1.96 standard errors; the runs are ≥ 300 episodes).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Interval {
+    pub mean: f64,
+    pub half_width: f64,
+}
+
+impl Interval {
+    /// Of `xs` (at least two values; a single value gets half-width 0).
+    pub fn of(xs: impl IntoIterator<Item = f64>) -> Interval {
+        let xs: Vec<f64> = xs.into_iter().collect();
+        let n = xs.len() as f64;
+        if xs.is_empty() {
+            return Interval {
+                mean: f64::NAN,
+                half_width: f64::NAN,
+            };
+        }
+        let mean = xs.iter().sum::<f64>() / n;
+        let half_width = if xs.len() > 1 {
+            let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            1.96 * (var / n).sqrt()
+        } else {
+            0.0
+        };
+        Interval { mean, half_width }
+    }
+
+    /// The whole interval is above zero.
+    pub fn above_zero(&self) -> bool {
+        self.mean - self.half_width > 0.0
+    }
+}
+
+/// One policy against one reference, episode by episode.
+#[derive(Debug, Clone, Serialize)]
+pub struct Paired {
+    pub policy: String,
+    pub reference: String,
+    /// R(policy) − R(reference), per episode.
+    pub difference: Interval,
+    /// R̄(policy) / R̄(reference).
+    pub ratio: f64,
+}
+
+/// The comparison's report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Comparison {
+    pub map: String,
+    pub agents: usize,
+    pub episodes: u64,
+    pub seed: u64,
+    pub batteries: bool,
+    pub runs: Vec<PolicyRun>,
+    pub paired: Vec<Paired>,
+}
+
+/// One thread's share: the policy's name and (episode, R, μ) of each of
+/// its episodes.
+type ThreadRun = (String, Vec<(u64, f32, f32)>);
+
+/// Runs `policy` (made afresh on each of `jobs` threads by `make`) for
+/// episodes `0..episodes` of `seed`.
+pub fn run_policy<F>(
+    map: &Arc<Map>,
+    cfg: &EnvConfig,
+    make: &F,
+    episodes: u64,
+    seed: u64,
+    jobs: usize,
+) -> Result<PolicyRun, String>
+where
+    F: Fn(&Env) -> Result<Box<dyn SimPolicy>, String> + Sync,
+{
+    let jobs = jobs.clamp(1, episodes.max(1) as usize);
+    let started = std::time::Instant::now();
+    let chunks: Vec<Result<ThreadRun, String>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..jobs)
+            .map(|j| {
+                s.spawn(move || {
+                    let mut env = Env::new(map.clone(), cfg.clone(), seed)
+                        .map_err(|e: ConfigError| e.to_string())?;
+                    let mut policy = make(&env)?;
+                    let mut out = Vec::new();
+                    // Episodes j, j + jobs, j + 2·jobs, …: each from its own seed.
+                    for k in (j as u64..episodes).step_by(jobs) {
+                        let r = run_episode(&mut env, policy.as_mut(), k, episode_seed(seed, k));
+                        out.push((k, r.reward, r.mu));
+                    }
+                    Ok((policy.name(), out))
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err("an episode thread panicked".into()))
+            })
+            .collect()
+    });
+    let mut name = String::new();
+    let mut all = Vec::new();
+    for chunk in chunks {
+        let (n, episodes) = chunk?;
+        name = n;
+        all.extend(episodes);
+    }
+    all.sort_by_key(|e| e.0);
+    Ok(PolicyRun {
+        policy: name,
+        rewards: all.iter().map(|e| e.1).collect(),
+        mus: all.iter().map(|e| e.2).collect(),
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Each run against each reference run (by policy name) on the same episodes.
+pub fn pair(runs: &[PolicyRun], references: &[&str]) -> Vec<Paired> {
+    let mut out = Vec::new();
+    for reference in references {
+        let Some(base) = runs.iter().find(|r| r.policy == *reference) else {
+            continue;
+        };
+        for run in runs.iter().filter(|r| r.policy != *reference) {
+            let difference = Interval::of(
+                run.rewards
+                    .iter()
+                    .zip(&base.rewards)
+                    .map(|(a, b)| f64::from(*a) - f64::from(*b)),
+            );
+            let mean = |xs: &[f32]| xs.iter().map(|&x| f64::from(x)).sum::<f64>() / xs.len() as f64;
+            out.push(Paired {
+                policy: run.policy.clone(),
+                reference: reference.to_string(),
+                difference,
+                ratio: mean(&run.rewards) / mean(&base.rewards),
+            });
+        }
+    }
+    out
+}
+
+impl Comparison {
+    /// The report as Markdown tables: each policy's R̄ ± 95 % and μ̄, then
+    /// each paired difference.
+    pub fn markdown(&self) -> String {
+        let mut s = format!(
+            "{} boats on {}, episodes 0..{} of seed {}{}\n\n| policy | R̄ (95 %) | μ̄ | s/episode |\n| --- | ---: | ---: | ---: |\n",
+            self.agents,
+            self.map,
+            self.episodes,
+            self.seed,
+            if self.batteries { ", batteries on" } else { "" }
+        );
+        for r in &self.runs {
+            let reward = Interval::of(r.rewards.iter().map(|&x| f64::from(x)));
+            let mu = Interval::of(r.mus.iter().map(|&x| f64::from(x)));
+            s += &format!(
+                "| {} | {:.2} ± {:.2} | {:.2} | {:.4} |\n",
+                r.policy,
+                reward.mean,
+                reward.half_width,
+                mu.mean,
+                r.seconds / r.rewards.len().max(1) as f64
+            );
+        }
+        s += "\n| policy | vs | paired ΔR (95 %) | ratio | above zero |\n| --- | --- | ---: | ---: | --- |\n";
+        for p in &self.paired {
+            s += &format!(
+                "| {} | {} | {:+.2} ± {:.2} | {:.3} | {} |\n",
+                p.policy,
+                p.reference,
+                p.difference.mean,
+                p.difference.half_width,
+                p.ratio,
+                if p.difference.above_zero() {
+                    "yes"
+                } else {
+                    "no"
+                }
+            );
+        }
+        s
+    }
+}

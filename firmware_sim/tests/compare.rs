@@ -1,0 +1,67 @@
+//! The paired evaluation: its interval worked by hand, its runs equal to
+//! the serial evaluation episode by episode whatever the thread count, and
+//! its pairing on the same episodes.
+
+mod common;
+
+use firmware_sim::compare::{Interval, pair, run_policy};
+use firmware_sim::env::{Env, EnvConfig};
+use firmware_sim::eval::evaluate;
+use firmware_sim::policy::{SimPolicy, by_name};
+
+#[test]
+fn the_interval_is_1_96_standard_errors() {
+    // 1, 2, 3, 4: mean 2.5, sample variance 5/3, standard error
+    // sqrt(5/12) = 0.645497, half-width 1.265174.
+    let i = Interval::of([1.0, 2.0, 3.0, 4.0]);
+    assert_eq!(i.mean, 2.5);
+    assert!((i.half_width - 1.265_174).abs() < 1e-6, "{i:?}");
+    assert!(i.above_zero());
+    assert!(!Interval::of([-1.0, 2.0]).above_zero());
+}
+
+#[test]
+fn runs_match_the_serial_evaluation_whatever_the_threads() {
+    let map = common::map14();
+    let cfg = EnvConfig::paper(2);
+    let make = |env: &Env| -> Result<Box<dyn SimPolicy>, String> { by_name("planner:50", env) };
+    let one = run_policy(&map, &cfg, &make, 12, 5, 1).unwrap();
+    let three = run_policy(&map, &cfg, &make, 12, 5, 3).unwrap();
+    assert_eq!(one.rewards, three.rewards);
+    assert_eq!(one.mus, three.mus);
+    let mut serial = by_name(
+        "planner:50",
+        &Env::new(map.clone(), cfg.clone(), 5).unwrap(),
+    )
+    .unwrap();
+    let report = evaluate(map, "ypacarai_14x10", cfg, serial.as_mut(), 12, 5).unwrap();
+    let mean = one.rewards.iter().sum::<f32>() / 12.0;
+    assert!(
+        (report.r_mean - mean).abs() < 1e-4,
+        "{} vs {mean}",
+        report.r_mean
+    );
+}
+
+#[test]
+fn pairs_are_taken_episode_by_episode() {
+    let map = common::map14();
+    let cfg = EnvConfig::paper(3);
+    let greedy = |env: &Env| by_name("greedy", env);
+    let mower = |env: &Env| by_name("lawnmower", env);
+    let runs = [
+        run_policy(&map, &cfg, &greedy, 40, 11, 2).unwrap(),
+        run_policy(&map, &cfg, &mower, 40, 11, 2).unwrap(),
+    ];
+    let paired = pair(&runs, &["lawnmower"]);
+    assert_eq!(paired.len(), 1);
+    assert_eq!(paired[0].policy, "greedy");
+    let by_hand = Interval::of(
+        runs[0]
+            .rewards
+            .iter()
+            .zip(&runs[1].rewards)
+            .map(|(g, l)| f64::from(*g) - f64::from(*l)),
+    );
+    assert_eq!(paired[0].difference, by_hand);
+}

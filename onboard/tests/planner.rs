@@ -1,0 +1,244 @@
+//! The fleet planner: its objective worked by hand on a corridor lake
+//! (travel rewards, the expected cost of a random move, a collision, a
+//! battery that ends), a plan greedy cannot see, and the search's
+//! promises: the same plan for the same view and seed, never worse than
+//! its warm start, the warm start when the clock runs out, the careful
+//! rule's mask obeyed.
+
+mod common;
+
+use onboard::core::baseline::greedy_moves;
+use onboard::core::capacity::{MAX_BOATS, MAX_CELLS};
+use onboard::core::planner::{
+    FirstStepMask, Plan, Planner, PlannerConfig, Start, Tail, marks, play,
+};
+use onboard::core::world::step::Boat;
+use onboard::core::world::{Map, VisitState};
+use onboard::protocol::{Cell, Move};
+
+/// A 3×7 grid whose only water is row 1, columns 1..=5, with these
+/// importances (west to east).
+fn corridor(importance: [f32; 5]) -> Map {
+    let mut mask = [0.0f32; 21];
+    let mut imp = [0.0f32; 21];
+    for (c, &v) in importance.iter().enumerate() {
+        mask[7 + 1 + c] = 1.0;
+        imp[7 + 1 + c] = v;
+    }
+    Map::new(
+        3,
+        7,
+        &mask,
+        &imp,
+        &[Cell::new(1, 1), Cell::new(1, 5)],
+        100.0,
+    )
+    .unwrap()
+}
+
+fn boat(row: u8, col: u8) -> Boat {
+    Boat {
+        cell: Cell::new(row, col),
+        battery: None,
+        dead: false,
+    }
+}
+
+fn plan_of(steps: &[&[Move]]) -> Plan {
+    let mut p = Plan::empty();
+    p.len = steps.len();
+    for (k, moves) in steps.iter().enumerate() {
+        p.moves[k][..moves.len()].copy_from_slice(moves);
+    }
+    p
+}
+
+fn objective(map: &Map, boats: &[Boat], p: f32, steps: &[&[Move]]) -> f32 {
+    let visits = VisitState::new(30);
+    let start = Start {
+        map,
+        visits: &visits,
+        t: 0,
+        boats,
+        failure_probability: p,
+    };
+    play(
+        &start,
+        &mut plan_of(steps),
+        Tail::None,
+        &mut VisitState::new(1),
+    )
+}
+
+#[test]
+fn the_objective_without_failures_is_the_travel_rewards() {
+    let map = corridor([0.2, 0.5, 0.9, 0.4, 0.3]);
+    // East twice from column 1: 0.5 then 0.9, both never visited.
+    let r = objective(&map, &[boat(1, 1)], 0.0, &[&[Move::E], &[Move::E]]);
+    assert!((r - 1.4).abs() < 1e-6, "{r}");
+}
+
+#[test]
+fn a_random_move_costs_its_expected_penalty() {
+    let map = corridor([0.2, 0.5, 0.9, 0.4, 0.3]);
+    // From the west end only E is on the water: with p = 0.5, half the
+    // time the plan (0.5), half the time one of 8 moves: E (0.5) or one of
+    // 7 moves onto land (−5 each): 0.25 + 0.5 · (0.5 − 35) / 8 = −1.90625.
+    let r = objective(&map, &[boat(1, 1)], 0.5, &[&[Move::E]]);
+    assert!((r + 1.906_25).abs() < 1e-6, "{r}");
+}
+
+#[test]
+fn two_boats_heading_for_one_cell_pay_5_each() {
+    let map = corridor([0.2, 0.5, 0.9, 0.4, 0.3]);
+    let r = objective(&map, &[boat(1, 2), boat(1, 4)], 0.0, &[&[Move::E, Move::W]]);
+    assert_eq!(r, -10.0);
+}
+
+#[test]
+fn a_boat_whose_battery_ends_earns_nothing_after() {
+    let map = corridor([0.2, 0.5, 0.9, 0.4, 0.3]);
+    let mut b = boat(1, 1);
+    b.battery = Some(1);
+    let r = objective(&map, &[b], 0.0, &[&[Move::E], &[Move::E]]);
+    assert!((r - 0.5).abs() < 1e-6, "{r}");
+}
+
+fn plan(
+    planner: &mut Planner,
+    map: &Map,
+    visits: &VisitState,
+    boats: &[Boat],
+    steps_left: u32,
+    mask: Option<FirstStepMask<'_>>,
+    out_of_time: bool,
+) -> (Vec<Move>, onboard::core::planner::PlanReport) {
+    let start = Start {
+        map,
+        visits,
+        t: 0,
+        boats,
+        failure_probability: planner.config().failure_probability,
+    };
+    let mut out = vec![Move::Stay; boats.len()];
+    let report = planner.plan(&start, steps_left, mask, 42, &mut || out_of_time, &mut out);
+    (out, report)
+}
+
+#[test]
+fn the_planner_goes_the_long_way_to_the_best_cell() {
+    // From the middle, two steps left: greedy takes 0.3 then 0.3 (0.6);
+    // west is 0.1 then 1.0 (1.1).
+    let map = corridor([1.0, 0.1, 0.0, 0.3, 0.3]);
+    let visits = VisitState::new(30);
+    let boats = [boat(1, 3)];
+    let mut greedy = [Move::Stay];
+    greedy_moves(&map, &visits, 0, &marks(&boats)[..1], &mut greedy);
+    assert_eq!(greedy, [Move::E]);
+    let mut planner = Planner::new(PlannerConfig {
+        iterations: 200,
+        horizon: 30,
+        failure_probability: 0.0,
+    });
+    let (moves, report) = plan(&mut planner, &map, &visits, &boats, 2, None, false);
+    assert_eq!(moves, [Move::W]);
+    assert!((report.warm_start - 0.6).abs() < 1e-6, "{report:?}");
+    assert!((report.objective - 1.1).abs() < 1e-6, "{report:?}");
+    assert_eq!(report.horizon, 2);
+}
+
+/// Four boats on the 14×10 lake, part of it visited.
+fn fleet_scene() -> (Box<Map>, VisitState, [Boat; 4]) {
+    let map = common::map14();
+    let mut visits = VisitState::new(30);
+    for (k, i) in map.water_indices().step_by(3).enumerate() {
+        visits.visit(i, (k % 5) as u32);
+    }
+    let d = map.deploy_cells();
+    let boats = [
+        boat(d[0].row, d[0].col),
+        boat(d[1].row, d[1].col),
+        boat(d[2].row, d[2].col),
+        Boat {
+            battery: Some(4),
+            ..boat(d[3].row, d[3].col)
+        },
+    ];
+    (map, visits, boats)
+}
+
+#[test]
+fn the_same_view_and_seed_give_the_same_plan_on_every_boat() {
+    let (map, visits, boats) = fleet_scene();
+    let config = PlannerConfig {
+        iterations: 500,
+        ..PlannerConfig::default()
+    };
+    let a = plan(
+        &mut Planner::new(config),
+        &map,
+        &visits,
+        &boats,
+        30,
+        None,
+        false,
+    );
+    let b = plan(
+        &mut Planner::new(config),
+        &map,
+        &visits,
+        &boats,
+        30,
+        None,
+        false,
+    );
+    assert_eq!(a, b);
+    assert_eq!(a.1.iterations, 500);
+}
+
+#[test]
+fn the_plan_is_never_worse_than_its_warm_start() {
+    let (map, visits, boats) = fleet_scene();
+    for iterations in [0, 1, 10, 300] {
+        let mut planner = Planner::new(PlannerConfig {
+            iterations,
+            ..PlannerConfig::default()
+        });
+        for steps_left in [1, 5, 30] {
+            let (_, r) = plan(&mut planner, &map, &visits, &boats, steps_left, None, false);
+            assert!(r.objective >= r.warm_start, "{r:?}");
+        }
+    }
+}
+
+#[test]
+fn out_of_time_the_warm_start_decides_and_says_so() {
+    let (map, visits, boats) = fleet_scene();
+    let mut planner = Planner::new(PlannerConfig::default());
+    let (moves, report) = plan(&mut planner, &map, &visits, &boats, 30, None, true);
+    assert!(report.timed_out);
+    assert_eq!(report.iterations, 0);
+    assert_eq!(report.objective, report.warm_start);
+    let mut greedy = [Move::Stay; 4];
+    greedy_moves(&map, &visits, 0, &marks(&boats)[..4], &mut greedy);
+    assert_eq!(moves, greedy);
+}
+
+#[test]
+fn a_masked_boat_never_moves_into_an_avoided_cell() {
+    let (map, visits, boats) = fleet_scene();
+    // Avoid every water cell but the boat's own: it can only stay.
+    let mut cells = [true; MAX_CELLS];
+    cells[map.index(boats[1].cell).unwrap()] = false;
+    let mask = FirstStepMask {
+        boat: 1,
+        cells: &cells,
+    };
+    let mut planner = Planner::new(PlannerConfig {
+        iterations: 400,
+        ..PlannerConfig::default()
+    });
+    let (moves, _) = plan(&mut planner, &map, &visits, &boats, 30, Some(mask), false);
+    assert_eq!(moves[1], Move::Stay);
+    assert!(moves.len() <= MAX_BOATS);
+}
