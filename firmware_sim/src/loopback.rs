@@ -12,7 +12,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::time::Duration;
 
-use onboard::boat::config::{AutopilotToml, BoatToml, GeoToml, KeyHex, LinkToml};
+use onboard::boat::config::{AutopilotToml, BoatToml, GeoToml, KeyHex, LinkToml, PilotToml};
 use onboard::boat::sim_link::{BoatMessage, HubMessage, HubPoll};
 use onboard::core::agent::Stats;
 use onboard::core::world::{BoatMark, Map};
@@ -253,7 +253,7 @@ impl Fleet for Processes {
                 continue;
             }
             match serde_json::from_slice(&buf[..n]) {
-                Ok(BoatMessage::Reply(r)) => break r,
+                Ok(BoatMessage::Reply(r)) => break *r,
                 Ok(BoatMessage::Ready { .. }) => continue,
                 Err(e) => return Err(format!("boat {i} sent a malformed reply: {e}")),
             }
@@ -383,6 +383,13 @@ pub fn run_processes(
                 rotation_deg: 0.0,
             }),
             radio: None,
+            pilot: spec.planner.map(|c| PilotToml {
+                planner: true,
+                iterations: Some(c.iterations),
+                horizon: Some(c.horizon),
+                wall_ms: None,
+                seed: Some(spec.seed),
+            }),
         })
         .collect();
     let mut fleet = Processes {

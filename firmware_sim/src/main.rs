@@ -16,6 +16,7 @@ use firmware_sim::loopback::{Loopback, default_onboard, run_processes};
 use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
 use firmware_sim::sweep::{self, LossKind};
 use firmware_sim::{bench, eval, plot, policy};
+use onboard::core::planner::PlannerConfig;
 
 #[derive(Parser)]
 #[command(
@@ -60,6 +61,10 @@ struct FleetArgs {
     /// Batteries on.
     #[arg(long)]
     battery: bool,
+    /// Every boat decides with the fleet planner, this many iterations
+    /// per decision (the policy is its fallback).
+    #[arg(long)]
+    planner: Option<u32>,
     /// Initial charges (fractions, one per boat), e.g. 1,0.85,0.7; default:
     /// the paper's spread, permuted by the seed.
     #[arg(long, value_delimiter = ',')]
@@ -402,6 +407,10 @@ fn mission_spec(fleet: &FleetArgs, channel: &str, seed: u64) -> Result<MissionSp
     let mut spec = MissionSpec::new(fleet.agents, policy, seed);
     spec.channel = ChannelSpec::parse(channel, fleet.sf).map_err(|e| format!("--channel: {e}"))?;
     spec.steps = fleet.steps;
+    spec.planner = fleet.planner.map(|iterations| PlannerConfig {
+        iterations,
+        ..PlannerConfig::default()
+    });
     spec.batteries = fleet.battery || fleet.charges.is_some();
     spec.charges = fleet.charges.clone();
     if let Some(c) = &spec.charges

@@ -327,7 +327,7 @@ impl SimPolicy for ModelPolicy {
             Decision::NetworkFailed { fallback, error } => {
                 eprintln!("firmware_sim: {error}; step decided by {}", fallback.name());
             }
-            Decision::Fallback(_) => {}
+            Decision::Fallback(_) | Decision::Planner(_) => {}
         }
     }
 }

@@ -10,6 +10,7 @@ use std::path::Path;
 use firmware_sim::channel::ChannelSpec;
 use firmware_sim::mission::{MissionSpec, PolicySpec, run_centralized, run_inprocess};
 use onboard::core::pilot::FallbackKind;
+use onboard::core::planner::PlannerConfig;
 
 use common::map14;
 
@@ -27,16 +28,26 @@ fn a_perfect_channel_reproduces_the_centralized_trajectory_step_for_step() {
         (3, model("ddql_n3_battery"), true),
         (4, PolicySpec::Baseline(FallbackKind::Greedy), false),
         (3, PolicySpec::Baseline(FallbackKind::LawnMower), true),
+        // The fleet planner on every boat (greedy is only its fallback).
+        (3, PolicySpec::Baseline(FallbackKind::Greedy), false),
+        (4, PolicySpec::Baseline(FallbackKind::Greedy), true),
     ];
-    for (agents, policy, batteries) in cases {
+    for (case, (agents, policy, batteries)) in cases.into_iter().enumerate() {
         for seed in [1u64, 7] {
             let mut spec = MissionSpec::new(agents, policy.clone(), seed);
             spec.batteries = batteries;
+            if case >= 6 {
+                spec.planner = Some(PlannerConfig {
+                    iterations: 300,
+                    ..PlannerConfig::default()
+                });
+            }
             let central = run_centralized(map.clone(), &spec).unwrap();
             let fleet = run_inprocess(map.clone(), &spec).unwrap();
             let what = format!(
-                "{} N={agents} seed {seed} batteries {batteries}",
-                policy.name()
+                "{} N={agents} seed {seed} batteries {batteries} planner {:?}",
+                policy.name(),
+                spec.planner
             );
             assert_eq!(fleet.trajectories, central.trajectories, "{what}");
             assert_eq!(fleet.reward, central.reward, "{what}");
@@ -44,6 +55,9 @@ fn a_perfect_channel_reproduces_the_centralized_trajectory_step_for_step() {
             assert_eq!(fleet.collisions_stale_view, 0, "{what}");
             for b in &fleet.boats {
                 assert_eq!(b.stats.decisions_with_silent_peers, 0, "{what}");
+                let planned = spec.planner.is_some();
+                assert_eq!(b.stats.planner_decisions > 0, planned, "{what}");
+                assert_eq!(b.stats.planner_timeouts, 0, "{what}");
                 assert_eq!(
                     b.stats.rejected.bad_mic + b.stats.rejected.replayed + b.stats.rejected.other(),
                     0

@@ -14,6 +14,7 @@ use onboard::boat::model::TractPolicy;
 use onboard::core::agent::{Agent, AgentConfig, ConfigError, Event, HelloField, Timing};
 use onboard::core::fleet::ViewConfig;
 use onboard::core::pilot::{FallbackKind, Pilot};
+use onboard::core::planner::PlannerConfig;
 use onboard::core::ports::{Charge, ErrorKind, ErrorType, Radio, Vessel};
 use onboard::core::world::Map;
 use onboard::protocol::{Cell, FleetKey, MAX_FRAME_LEN, RadioHealth};
@@ -480,5 +481,43 @@ fn a_radio_that_lost_some_frames_is_reported_degraded() {
                 radio: RadioHealth::Ok
             },
         ]
+    );
+}
+
+#[test]
+fn a_planner_out_of_time_decides_carefully_and_says_so() {
+    let map = map14();
+    let pilot =
+        Pilot::fallback_only(FallbackKind::Greedy).with_planner(PlannerConfig::default(), 3);
+    let scratch = vec![0.0; pilot.scratch_len(&map)];
+    let mut a: TestAgent =
+        Agent::new(config(0, [0; 4], &map), map.clone(), pilot, scratch, 5).unwrap();
+    let mut air = Air::default();
+    let mut boat = Boat {
+        cell: map.deploy_cells()[0],
+    };
+    let step = Timing::lora_default().step_ms;
+    let mut end = End {
+        air: &mut air,
+        me: 0,
+    };
+    a.poll_timed(step - 1, &mut end, &mut boat, &mut || true);
+    let stats = *a.stats();
+    assert_eq!(stats.planner_decisions, 1);
+    assert_eq!(stats.planner_timeouts, 1);
+    assert_eq!(stats.careful_decisions, 1);
+    let events: Vec<Event> = std::iter::from_fn(|| a.pop_event()).collect();
+    assert!(
+        events.contains(&Event::PlannerTimedOut { step: 0 }),
+        "{events:?}"
+    );
+    // Its move keeps out of every cell the peer is in or may move into.
+    let (moves, marks) = a.last_decision();
+    let to = map.target(marks[0].cell, moves[0]).unwrap_or(marks[0].cell);
+    let peer = marks[1].cell;
+    assert!(
+        (i16::from(to.row) - i16::from(peer.row)).abs() > 1
+            || (i16::from(to.col) - i16::from(peer.col)).abs() > 1,
+        "{to:?} next to {peer:?}"
     );
 }

@@ -348,3 +348,33 @@ fn a_mission_that_is_already_over_is_refused_by_name() {
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("timing.t0_ms: the mission (30 steps"), "{err}");
 }
+
+#[test]
+fn the_planner_is_configured_by_pilot_and_its_bounds_are_named() {
+    assert_eq!(parse(GOOD).unwrap().planner, None);
+    let on = format!("{GOOD}\n[pilot]\nplanner = true\niterations = 5000\nseed = 9\n");
+    let p = parse(&on).unwrap().planner.unwrap();
+    assert_eq!(p.config.iterations, 5000);
+    assert_eq!(p.config.horizon, 30);
+    assert_eq!(p.seed, 9);
+    // The default cap: half the 810 000 ms from the deadline to the step's end.
+    assert_eq!(p.wall_ms, 405_000);
+    let off = format!("{GOOD}\n[pilot]\nplanner = false\niterations = 0\n");
+    assert_eq!(parse(&off).unwrap().planner, None);
+    for (table, key) in [
+        ("planner = true\niterations = 0", "pilot.iterations"),
+        (
+            "planner = true\niterations = 4294967295",
+            "pilot.iterations",
+        ),
+        ("planner = true\nhorizon = 65", "pilot.horizon"),
+        ("planner = true\nhorizon = 0", "pilot.horizon"),
+        ("planner = true\nwall_ms = 810000", "pilot.wall_ms"),
+        ("planner = true\nwall_ms = 0", "pilot.wall_ms"),
+        ("planner = true\nbudget = 3", "budget"),
+        ("planner = 1", "pilot.planner"),
+    ] {
+        let e = parse(&format!("{GOOD}\n[pilot]\n{table}\n")).unwrap_err();
+        assert!(e.contains(key), "{table}: {e}");
+    }
+}

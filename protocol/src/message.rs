@@ -280,7 +280,8 @@ pub struct Report {
     pub step: u8,
     /// The cell the boat is in at the start of that step.
     pub cell: Cell,
-    /// Remaining moves the battery allows, saturated at 255.
+    /// Moves the battery still allows, saturated at 254; 255: the boat has
+    /// no battery monitor.
     pub battery: u8,
     pub trace: Trace,
     /// How the sender's radio did in its last full step.

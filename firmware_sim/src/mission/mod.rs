@@ -22,13 +22,14 @@ use onboard::boat::model::{Expectations, TractPolicy};
 use onboard::core::agent::{Agent, AgentConfig, Stats, Timing};
 use onboard::core::fleet::ViewConfig;
 use onboard::core::pilot::{FallbackKind, Pilot};
+use onboard::core::planner::PlannerConfig;
 use onboard::core::world::{BoatMark, Map};
 use onboard::protocol::{Cell, FleetKey, Move};
 
 use crate::channel::{Channel, ChannelSpec};
 use crate::env::{Charges, Deploy, Env, EnvConfig};
 use crate::eval::{EpisodeResult, run_episode};
-use crate::policy::{GreedyPolicy, LawnMowerPolicy, ModelPolicy, SimPolicy};
+use crate::policy::{GreedyPolicy, LawnMowerPolicy, ModelPolicy, PlannerPolicy, SimPolicy};
 use sim_io::SimRadio;
 
 /// What the boats patrol with.
@@ -67,6 +68,8 @@ pub struct MissionSpec {
     pub policy: PolicySpec,
     /// The fallback each boat patrols on if its model is refused.
     pub fallback: FallbackKind,
+    /// Every boat decides with the fleet planner (seeded with `seed`).
+    pub planner: Option<PlannerConfig>,
     pub channel: ChannelSpec,
     pub steps: u32,
     pub seed: u64,
@@ -89,6 +92,7 @@ impl MissionSpec {
             agents,
             policy,
             fallback: FallbackKind::LawnMower,
+            planner: None,
             channel: ChannelSpec::perfect(9),
             steps: crate::env::DEFAULT_MISSION_STEPS,
             seed,
@@ -120,6 +124,14 @@ type SimAgent = Agent<TractPolicy, Vec<f32>, Arc<Map>>;
 
 /// The pilot of one boat: the model if it loads and fits, else the fallback.
 fn pilot_for(spec: &MissionSpec, map: &Map) -> (Pilot<TractPolicy>, [u8; 4], Option<String>) {
+    let (pilot, fingerprint, error) = policy_pilot(spec, map);
+    match spec.planner {
+        Some(config) => (pilot.with_planner(config, spec.seed), fingerprint, error),
+        None => (pilot, fingerprint, error),
+    }
+}
+
+fn policy_pilot(spec: &MissionSpec, map: &Map) -> (Pilot<TractPolicy>, [u8; 4], Option<String>) {
     match &spec.policy {
         PolicySpec::Baseline(kind) => (Pilot::fallback_only(*kind), [0; 4], None),
         PolicySpec::Model(path) => {
@@ -145,6 +157,7 @@ pub fn mission_env(map: Arc<Map>, spec: &MissionSpec) -> Result<Env, String> {
 pub fn run_centralized(map: Arc<Map>, spec: &MissionSpec) -> Result<EpisodeResult, String> {
     let mut env = mission_env(map, spec)?;
     let mut policy: Box<dyn SimPolicy> = match &spec.policy {
+        _ if let Some(config) = spec.planner => Box::new(PlannerPolicy::new(config)),
         PolicySpec::Model(path) => {
             Box::new(ModelPolicy::load(path, &env).map_err(|e| format!("{}: {e}", path.display()))?)
         }

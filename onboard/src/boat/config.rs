@@ -15,6 +15,7 @@ use crate::core::agent::Timing;
 use crate::core::capacity::MAX_BOATS;
 use crate::core::fleet::ViewConfig;
 use crate::core::pilot::FallbackKind;
+use crate::core::planner::{MAX_HORIZON, PlannerConfig};
 use crate::core::radio::RadioSettings;
 use crate::core::world::geo::GeoFrame;
 
@@ -69,7 +70,43 @@ pub struct BoatToml {
     /// The LoRa settings of a real radio (and of its duty-cycle governor).
     #[serde(default)]
     pub radio: Option<RadioToml>,
+    /// The fleet planner (absent: the model or fallback decides alone).
+    #[serde(default)]
+    pub pilot: Option<PilotToml>,
 }
+
+/// `[pilot]`: the fleet planner's budget.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PilotToml {
+    /// Decide with the fleet planner (the model or fallback is its safety net).
+    pub planner: bool,
+    /// Candidate plans per decision: what decides, the same on every boat.
+    #[serde(default)]
+    pub iterations: Option<u32>,
+    /// Steps looked ahead (1..=64).
+    #[serde(default)]
+    pub horizon: Option<u32>,
+    /// The wall-clock cap of one decision, ms: past it the warm start
+    /// decides under the careful rule.
+    #[serde(default)]
+    pub wall_ms: Option<u64>,
+    /// The mission's seed, the same on every boat (default: from fleet_id
+    /// and timing.t0_ms).
+    #[serde(default)]
+    pub seed: Option<u64>,
+}
+
+/// The planner as configured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannerSetup {
+    pub config: PlannerConfig,
+    pub wall_ms: u64,
+    pub seed: u64,
+}
+
+/// The most iterations `[pilot]` accepts (minutes on a Raspberry Pi 4).
+pub const MAX_PLANNER_ITERATIONS: u32 = 1_000_000;
 
 fn one() -> u16 {
     1
@@ -289,6 +326,8 @@ pub struct BoatConfig {
     geo: Option<GeoToml>,
     /// The radio's settings, validated (real radio links).
     pub radio: Option<RadioSettings>,
+    /// The fleet planner, when `[pilot] planner = true`.
+    pub planner: Option<PlannerSetup>,
 }
 
 /// Reads and validates `path`; the error names the file and the key.
@@ -417,6 +456,10 @@ pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
     if raw.map.as_os_str().is_empty() {
         return Err("map: empty; name the map folder".into());
     }
+    let planner = match &raw.pilot {
+        Some(p) if p.planner => Some(planner_setup(p, &timing, raw.fleet_id)?),
+        _ => None,
+    };
     let resolve = |p: &Path| base.join(p);
     Ok(BoatConfig {
         boat_id: raw.boat_id,
@@ -437,6 +480,7 @@ pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
         autopilot,
         geo: raw.geo,
         radio,
+        planner,
     })
 }
 
@@ -484,4 +528,39 @@ fn radio_settings(r: &RadioToml) -> Result<RadioSettings, String> {
         r.duty_cycle_percent,
     )
     .map_err(|e| format!("radio.{e}"))
+}
+
+fn planner_setup(p: &PilotToml, timing: &Timing, fleet_id: u8) -> Result<PlannerSetup, String> {
+    let d = PlannerConfig::default();
+    let iterations = p.iterations.unwrap_or(d.iterations);
+    if !(1..=MAX_PLANNER_ITERATIONS).contains(&iterations) {
+        return Err(format!(
+            "pilot.iterations: {iterations} is not in 1..={MAX_PLANNER_ITERATIONS}"
+        ));
+    }
+    let horizon = p.horizon.unwrap_or(d.horizon);
+    if !(1..=MAX_HORIZON as u32).contains(&horizon) {
+        return Err(format!(
+            "pilot.horizon: {horizon} is not in 1..={MAX_HORIZON} steps"
+        ));
+    }
+    // The decision is taken at the deadline and must be commanded before
+    // the step ends.
+    let window = timing.step_ms.saturating_sub(timing.deadline_ms);
+    let wall_ms = p.wall_ms.unwrap_or(window / 2);
+    if wall_ms == 0 || wall_ms >= window {
+        return Err(format!(
+            "pilot.wall_ms: {wall_ms} must be above 0 and below the {window} ms between timing.deadline_ms and the step's end"
+        ));
+    }
+    let seed = p.seed.unwrap_or((u64::from(fleet_id) << 56) ^ timing.t0_ms);
+    Ok(PlannerSetup {
+        config: PlannerConfig {
+            iterations,
+            horizon,
+            ..d
+        },
+        wall_ms,
+        seed,
+    })
 }

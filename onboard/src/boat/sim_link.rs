@@ -40,7 +40,7 @@ pub enum BoatMessage {
         boat_id: u8,
         epoch: u16,
     },
-    Reply(BoatReply),
+    Reply(Box<BoatReply>),
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -510,6 +510,31 @@ impl FleetView {
         any
     }
 
+    /// Adds to `blocked` every cell a live peer in `boats` (all but `me`)
+    /// is in or may move into this step: the careful rule when this boat
+    /// cannot trust that its peers decided as it did.
+    pub fn reachable_by_peers(
+        map: &Map,
+        boats: &[BoatMark],
+        me: usize,
+        blocked: &mut [bool; MAX_CELLS],
+    ) {
+        for (_, b) in boats
+            .iter()
+            .enumerate()
+            .filter(|(j, b)| *j != me && !b.dead)
+        {
+            if let Some(i) = map.index(b.cell) {
+                blocked[i] = true;
+            }
+            for m in Move::ACTIONS {
+                if let Some(i) = map.target(b.cell, m).and_then(|c| map.index(c)) {
+                    blocked[i] = true;
+                }
+            }
+        }
+    }
+
     /// The newest record `boat` sent of itself.
     pub fn record(&self, boat: usize) -> Option<PeerRecord> {
         let p = self.peers.get(boat)?;

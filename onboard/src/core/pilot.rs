@@ -10,8 +10,10 @@ use protocol::Move;
 
 use crate::core::baseline::{LawnMower, deconflict, greedy_scores};
 use crate::core::capacity::{MAX_BOATS, MAX_CELLS};
+use crate::core::planner::{FirstStepMask, PlanReport, Planner, PlannerConfig, Start};
 use crate::core::policy::{Policy, QRow};
 use crate::core::world::observation::{View, observation_len, write_observation};
+use crate::core::world::step::Boat;
 use crate::core::world::{BoatMark, Map, VisitState};
 
 /// The fleet as the deciding boat knows it at the decision deadline.
@@ -78,9 +80,22 @@ impl FallbackKind {
     }
 }
 
+/// What the planner needs besides the [`Situation`].
+#[derive(Debug, Clone, Copy)]
+pub struct Lookahead<'a> {
+    /// Steps left in the mission, this one included.
+    pub steps_left: u32,
+    /// Moves each boat's battery still allows (`None`: no monitor, or not
+    /// known); an empty slice: none known.
+    pub batteries: &'a [Option<u32>],
+}
+
 /// Who took a decision.
 #[derive(Debug, PartialEq)]
 pub enum Decision<E> {
+    /// The fleet planner: its objective, budget used and whether the
+    /// clock stopped it (then its greedy warm start decided).
+    Planner(PlanReport),
     /// The network's Q-values, through the conflict rule.
     Network,
     /// The fallback: the pilot has no network.
@@ -95,6 +110,8 @@ pub struct Pilot<P> {
     network: Option<P>,
     fallback: FallbackKind,
     lawn_mower: Option<LawnMower>,
+    /// The fleet planner and the mission's seed.
+    planner: Option<(Planner, u64)>,
 }
 
 impl<P> core::fmt::Debug for Pilot<P> {
@@ -102,6 +119,7 @@ impl<P> core::fmt::Debug for Pilot<P> {
         f.debug_struct("Pilot")
             .field("network", &self.network.is_some())
             .field("fallback", &self.fallback)
+            .field("planner", &self.planner.as_ref().map(|p| *p.0.config()))
             .finish_non_exhaustive()
     }
 }
@@ -113,6 +131,7 @@ impl<P: Policy> Pilot<P> {
             network: Some(network),
             fallback,
             lawn_mower: None,
+            planner: None,
         }
     }
 
@@ -122,7 +141,70 @@ impl<P: Policy> Pilot<P> {
             network: None,
             fallback,
             lawn_mower: None,
+            planner: None,
         }
+    }
+
+    /// This pilot with the fleet planner deciding ([`Pilot::decide_ahead`]),
+    /// seeded with the mission's `seed` (the same on every boat).
+    pub fn with_planner(mut self, config: PlannerConfig, seed: u64) -> Pilot<P> {
+        self.planner = Some((Planner::new(config), seed));
+        self
+    }
+
+    pub fn planner_config(&self) -> Option<&PlannerConfig> {
+        self.planner.as_ref().map(|p| p.0.config())
+    }
+
+    /// One move per boat from the fleet planner when there is one (else as
+    /// [`Pilot::decide`]). `out_of_time` is the wall-clock cap: once it
+    /// says yes the planner stops and its greedy warm start decides
+    /// (`timed_out`); the caller then applies the careful rule
+    /// ([`Pilot::decide_fallback`] with every peer's next cells avoided).
+    pub fn decide_ahead(
+        &mut self,
+        s: &Situation<'_>,
+        ahead: &Lookahead<'_>,
+        scratch: &mut [f32],
+        out: &mut [Move],
+        out_of_time: &mut dyn FnMut() -> bool,
+    ) -> Decision<PilotError<P::Error>> {
+        let Some((planner, seed)) = self.planner.as_mut() else {
+            return self.decide(s, scratch, out);
+        };
+        let n = out.len().min(s.boats.len()).min(MAX_BOATS);
+        let mut boats = [Boat {
+            cell: protocol::Cell::new(0, 0),
+            battery: None,
+            dead: true,
+        }; MAX_BOATS];
+        for (i, (b, m)) in boats.iter_mut().zip(&s.boats[..n]).enumerate() {
+            *b = Boat {
+                cell: m.cell,
+                battery: ahead.batteries.get(i).copied().flatten(),
+                dead: m.dead,
+            };
+        }
+        let start = Start {
+            map: s.map,
+            visits: s.visits,
+            t: s.t,
+            boats: &boats[..n],
+            failure_probability: planner.config().failure_probability,
+        };
+        let mask = s.avoid.map(|a| FirstStepMask {
+            boat: a.boat,
+            cells: a.cells,
+        });
+        let report = planner.plan(
+            &start,
+            ahead.steps_left,
+            mask,
+            *seed,
+            out_of_time,
+            &mut out[..n],
+        );
+        Decision::Planner(report)
     }
 
     /// The boats the network commands (`None` without a network).
@@ -215,7 +297,9 @@ impl<P: Policy> Pilot<P> {
         Ok(q)
     }
 
-    fn decide_fallback(&mut self, s: &Situation<'_>, boats: &[BoatMark], out: &mut [Move]) {
+    /// The fallback's moves for `s` (its `avoid` obeyed), as when the
+    /// pilot has no network.
+    pub fn decide_fallback(&mut self, s: &Situation<'_>, boats: &[BoatMark], out: &mut [Move]) {
         let map = s.map;
         match self.fallback {
             FallbackKind::Greedy => {

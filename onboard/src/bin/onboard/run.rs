@@ -91,6 +91,16 @@ pub fn run(config: &Path) -> Result<(), String> {
             (Pilot::fallback_only(cfg.fallback), [0; 4])
         }
     };
+    let pilot = match cfg.planner {
+        Some(p) => {
+            eprintln!(
+                "onboard: boat {id}: the fleet planner decides ({} iterations, {} steps ahead, capped at {} ms)",
+                p.config.iterations, p.config.horizon, p.wall_ms
+            );
+            pilot.with_planner(p.config, p.seed)
+        }
+        None => pilot,
+    };
     let epoch = boot_epoch(&cfg)?;
     let scratch = vec![0.0f32; pilot.scratch_len(&map)];
     let agent_config = AgentConfig {
@@ -217,7 +227,10 @@ fn run_realtime(
     loop {
         let now = wall_ms();
         vessel.service(now);
-        let next = agent.poll(now, &mut radio, &mut vessel);
+        // The planner's safety net: a decision in this poll stops
+        // searching `wall_ms` after it began.
+        let cap = now.saturating_add(cfg.planner.map_or(u64::MAX, |p| p.wall_ms));
+        let next = agent.poll_timed(now, &mut radio, &mut vessel, &mut || wall_ms() > cap);
         log_events(id, &mut agent, &mut vessel);
         // Once a step: the radio's counters, and a dead radio said aloud.
         if step_of(now) != logged_step {

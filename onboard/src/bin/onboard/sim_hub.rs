@@ -168,6 +168,6 @@ pub fn run(
             events,
             stats: *agent.stats(),
         };
-        send(&BoatMessage::Reply(reply))?;
+        send(&BoatMessage::Reply(Box::new(reply)))?;
     }
 }

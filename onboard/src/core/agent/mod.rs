@@ -34,7 +34,7 @@ use protocol::{
 
 use crate::core::capacity::{MAX_BOATS, MAX_CELLS};
 use crate::core::fleet::{FleetView, PeerStatus};
-use crate::core::pilot::{Avoid, Decision, Pilot, Situation};
+use crate::core::pilot::{Avoid, Decision, Lookahead, Pilot, Situation};
 use crate::core::policy::Policy;
 use crate::core::ports::{Charge, Error as _, Radio, Vessel};
 use crate::core::world::{BoatMark, Map, VisitState};
@@ -297,6 +297,20 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
         radio: &mut impl Radio,
         vessel: &mut impl Vessel,
     ) -> Option<u64> {
+        self.poll_timed(now_ms, radio, vessel, &mut || false)
+    }
+
+    /// [`Agent::poll`] with a wall-clock cap on the planner: `out_of_time`
+    /// says when a decision must stop searching (on simulated time it
+    /// never does). The iteration budget decides, identical on every
+    /// boat; the cap is a safety net.
+    pub fn poll_timed(
+        &mut self,
+        now_ms: u64,
+        radio: &mut impl Radio,
+        vessel: &mut impl Vessel,
+        out_of_time: &mut dyn FnMut() -> bool,
+    ) -> Option<u64> {
         self.receive_all(now_ms, radio);
         while !self.finished && self.phase_time() <= now_ms {
             match self.phase {
@@ -315,7 +329,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                 Phase::Decide => {
                     // Frames received up to the deadline count.
                     self.receive_all(now_ms, radio);
-                    self.decide(vessel);
+                    self.decide(vessel, out_of_time);
                     self.step += 1;
                     self.phase = Phase::Sense;
                     if self.step >= self.config.mission_steps
@@ -537,7 +551,10 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
             None => Message::Report(Report {
                 step: k as u8,
                 cell,
-                battery: self.own.charge.map_or(100, |c| c.percent),
+                battery: self
+                    .own
+                    .charge
+                    .map_or(u8::MAX, |c| c.steps_left.min(254) as u8),
                 trace: Trace {
                     health: self.health(),
                     fallback: self.own.fallback,
@@ -555,7 +572,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
         self.send(now_ms, radio, &message, long);
     }
 
-    fn decide(&mut self, vessel: &mut impl Vessel) {
+    fn decide(&mut self, vessel: &mut impl Vessel, out_of_time: &mut dyn FnMut() -> bool) {
         let k = self.step;
         let me = usize::from(self.config.me);
         let n = self.view.fleet_size();
@@ -616,17 +633,60 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
             avoid,
         };
         let mut moves = [Move::Stay; MAX_BOATS];
-        let decision = self
-            .pilot
-            .decide(&situation, self.scratch.as_mut(), &mut moves[..n]);
+        let mut batteries = [None; MAX_BOATS];
+        for (boat, b) in batteries.iter_mut().enumerate().take(n) {
+            *b = if boat == me {
+                self.own.charge.map(|c| c.steps_left)
+            } else {
+                self.view.record(boat).and_then(|r| steps_left(r.battery))
+            };
+        }
+        let ahead = Lookahead {
+            steps_left: self.config.mission_steps.saturating_sub(k),
+            batteries: &batteries[..n],
+        };
+        let decision = self.pilot.decide_ahead(
+            &situation,
+            &ahead,
+            self.scratch.as_mut(),
+            &mut moves[..n],
+            out_of_time,
+        );
         self.stats.decisions += 1;
         if silent {
             self.stats.decisions_with_silent_peers += 1;
         }
-        if careful {
+        let timed_out = matches!(&decision, Decision::Planner(r) if r.timed_out);
+        if timed_out {
+            // Out of time: the warm start may differ from what the peers
+            // planned, so this boat keeps out of every cell a peer may
+            // reach (the careful rule), by its fallback.
+            let mut cells = self.blocked;
+            FleetView::reachable_by_peers(map, &marks[..n], me, &mut cells);
+            let careful_situation = Situation {
+                avoid: Some(Avoid {
+                    boat: me,
+                    cells: &cells,
+                }),
+                ..situation
+            };
+            let mut own = [Move::Stay; MAX_BOATS];
+            self.pilot
+                .decide_fallback(&careful_situation, &marks[..n], &mut own[..n]);
+            moves[me] = own[me];
+        }
+        if timed_out {
+            self.event(Event::PlannerTimedOut { step: k });
+            self.stats.planner_timeouts += 1;
+        }
+        if careful || timed_out {
             self.stats.careful_decisions += 1;
         }
         match decision {
+            Decision::Planner(_) => {
+                self.stats.planner_decisions += 1;
+                self.own.fallback = false;
+            }
             Decision::Network => {
                 self.stats.network_decisions += 1;
                 self.own.fallback = false;
@@ -653,4 +713,9 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
             });
         }
     }
+}
+
+/// The moves a Report's battery byte says are left (255: no monitor).
+fn steps_left(battery: u8) -> Option<u32> {
+    (battery != u8::MAX).then_some(u32::from(battery))
 }

@@ -82,6 +82,10 @@ pub struct Stats {
     pub receive_errors: u32,
     /// Waypoints the vessel did not take.
     pub command_errors: u32,
+    /// Steps the fleet planner decided.
+    pub planner_decisions: u32,
+    /// Steps the planner's wall-clock cap stopped it.
+    pub planner_timeouts: u32,
 }
 
 /// Something the boat must log.
@@ -119,6 +123,11 @@ pub enum Event {
     },
     /// This boat's battery is empty: it said farewell and stopped.
     BatteryEmpty {
+        step: u32,
+    },
+    /// The planner's wall-clock cap stopped it: its warm start decided,
+    /// under the careful rule.
+    PlannerTimedOut {
         step: u32,
     },
     /// No position fix at the start of a step (the last one is used).
