@@ -17,7 +17,7 @@ use onboard::core::world::reward::mean_weighted_idleness;
 use protocol::Move;
 
 use crate::env::{ConfigError, Env, EnvConfig, episode_seed};
-use crate::policy::{RolloutPolicy, SimPolicy};
+use crate::policy::{PlannerPolicy, RolloutPolicy, SimPolicy};
 use onboard::core::world::step::StepOutcome;
 
 /// Which observations the batch writes.
@@ -293,6 +293,43 @@ impl BatchEnv {
             planner.act(env, &mut moves[..n]);
             write_codes(&moves[..n], &mut out[k * n..(k + 1) * n]);
         }
+        Ok(())
+    }
+}
+
+impl BatchEnv {
+    /// The fleet planner's move codes for every environment into `out`
+    /// (`[batch, agents]`, 8 = stay), `planners[k]` planning environment
+    /// `k` with its episode's seed (it keeps its last plan as a warm start,
+    /// as on a boat). The environments are split over `jobs` threads; the
+    /// moves do not depend on `jobs`.
+    pub fn planner_moves(
+        &self,
+        planners: &mut [PlannerPolicy],
+        jobs: usize,
+        out: &mut [i64],
+    ) -> Result<(), BatchError> {
+        let n = self.agents();
+        check("moves", self.len() * n, out.len())?;
+        check("planners", self.len(), planners.len())?;
+        let per = self.len().div_ceil(jobs.max(1)).max(1);
+        std::thread::scope(|s| {
+            for ((envs, seeds), (planners, out)) in self
+                .envs
+                .chunks(per)
+                .zip(self.episode_seeds.chunks(per))
+                .zip(planners.chunks_mut(per).zip(out.chunks_mut(per * n)))
+            {
+                s.spawn(move || {
+                    let mut moves = [Move::Stay; onboard::core::capacity::MAX_BOATS];
+                    for (k, (env, planner)) in envs.iter().zip(planners.iter_mut()).enumerate() {
+                        planner.reset(env, seeds[k]);
+                        planner.act(env, &mut moves[..n]);
+                        write_codes(&moves[..n], &mut out[k * n..(k + 1) * n]);
+                    }
+                });
+            }
+        });
         Ok(())
     }
 }

@@ -210,6 +210,10 @@ impl PlannerPolicy {
             seed: 0,
         }
     }
+
+    pub fn config(&self) -> &PlannerConfig {
+        self.planner.config()
+    }
 }
 
 impl SimPolicy for PlannerPolicy {

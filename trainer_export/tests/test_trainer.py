@@ -23,7 +23,7 @@ from trainer_export.export import export_policy
 from trainer_export.nets import ACTIONS, DuelingQNet, FieldQNet
 from trainer_export.replay import NStep, Replay
 from trainer_export.evaluate import evaluate
-from trainer_export.train import TrainConfig, _learning_rate, make_net, train
+from trainer_export.train import TrainConfig, _learning_rate, make_net, margin_loss, train
 
 REPO = Path(__file__).resolve().parents[2]
 MAP = str(REPO / "maps" / "ypacarai_14x10")
@@ -274,6 +274,46 @@ def test_demonstration_episodes_are_the_rollout_planners_episodes(tmp_path):
         train(tiny(tmp_path / "x", demo_fraction=1.5))
     with pytest.raises(ValueError, match="samples must be at least 1"):
         _env.BatchEnv(MAP, 2, 1, 0).plan(0)
+
+
+def test_margin_loss_is_dqfd_worked_by_hand():
+    # One sample, two boats, three actions. Boat 0's label is action 1:
+    # max(1 + 0.8, 2, 0.5 + 0.8) - 2 = 0 (the label leads by more than
+    # the margin). Boat 1's label is action 2: max(3 + 0.8, 0 + 0.8, 1) - 1 = 2.8.
+    q = torch.tensor([[[1.0, 2.0, 0.5], [3.0, 0.0, 1.0]]])
+    assert margin_loss(q, torch.tensor([[1, 2]]), 0.8).item() == pytest.approx((0.0 + 2.8) / 2)
+    # Unlabelled boats (-1) are left out; none labelled: no loss.
+    assert margin_loss(q, torch.tensor([[-1, 2]]), 0.8).item() == pytest.approx(2.8)
+    assert margin_loss(q, torch.tensor([[-1, -1]]), 0.8).item() == 0.0
+
+
+def _fleet_planner_episodes(seed: int, episodes: int, iterations: int) -> list[float]:
+    """R of the fleet planner's episodes in a one-environment BatchEnv."""
+    env = _env.BatchEnv(MAP, 2, 1, seed)
+    totals = []
+    while len(totals) < episodes:
+        _, _, _, finished = env.step(env.plan_fleet(iterations, 1))
+        totals += [f[1] for f in finished]
+    return totals
+
+
+def test_planner_labels_are_the_boats_fleet_planner_and_train(tmp_path):
+    # The binding's labels are firmware_sim's planner:I baseline, move for move.
+    baseline = _env.evaluate_baseline(MAP, 2, "planner:40", episodes=3, seed=5)
+    ours = _fleet_planner_episodes(5, 3, 40)
+    assert np.mean(ours) == pytest.approx(baseline["r_mean"], abs=1e-3)
+    # Two threads plan the same moves as one.
+    a, b = _env.BatchEnv(MAP, 2, 5, 3), _env.BatchEnv(MAP, 2, 5, 3)
+    assert (a.plan_fleet(40, 1) == b.plan_fleet(40, 2)).all()
+    # A labelled run trains (the margin loss next to the TD loss) and says so.
+    cfg = tiny(tmp_path, trunk="field", filters=4, conv_layers=2, episodes=3, planner_labels=20, eval_every=100)
+    summary = train(cfg).summary
+    assert summary["hyperparameters"]["planner_labels"] == 20
+    assert summary["gradient_steps"] > 0
+    with pytest.raises(ValueError, match="planner labels -1"):
+        train(tiny(tmp_path / "x", planner_labels=-1))
+    with pytest.raises(ValueError, match="for ddql and dueling"):
+        train(tiny(tmp_path / "y", algorithm="idql", planner_labels=10))
 
 
 def _painted(images: torch.Tensor, cells: list[tuple[int, int]]) -> torch.Tensor:

@@ -11,8 +11,10 @@ import torch
 
 class Replay:
     """Ring buffer of transitions ``(s, a[agents], r[agents], s', done,
-    discount)``: ``discount`` is what the bootstrapped value of ``s'`` is
-    multiplied by (gamma for a one-step transition, gamma^n for n steps)."""
+    discount, label[agents])``: ``discount`` is what the bootstrapped value
+    of ``s'`` is multiplied by (gamma for a one-step transition, gamma^n for
+    n steps); ``label`` is the planner's move for each boat in ``s`` (-1:
+    none, e.g. it would stay, which the network cannot say)."""
 
     def __init__(self, capacity: int, obs_shape: tuple[int, ...], agents: int, rng: np.random.Generator):
         self.capacity = capacity
@@ -23,17 +25,19 @@ class Replay:
         self.r = np.zeros((capacity, agents), np.float32)
         self.done = np.zeros((capacity,), np.float32)
         self.discount = np.zeros((capacity,), np.float32)
+        self.label = np.full((capacity, agents), -1, np.int64)
         self.size = 0
         self.cursor = 0
 
     def __len__(self) -> int:
         return self.size
 
-    def add(self, s, a, r, s2, done, discount: float) -> None:
-        """Adds one transition."""
+    def add(self, s, a, r, s2, done, discount: float, label=None) -> None:
+        """Adds one transition (``label``: the planner's moves in ``s``)."""
         i = self.cursor
         self.s[i], self.a[i], self.r[i], self.s2[i] = s, a, r, s2
         self.done[i], self.discount[i] = float(done), discount
+        self.label[i] = -1 if label is None else label
         self.cursor = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
@@ -46,6 +50,7 @@ class Replay:
             torch.from_numpy(self.s2[idx]),
             torch.from_numpy(self.done[idx]),
             torch.from_numpy(self.discount[idx]),
+            torch.from_numpy(self.label[idx]),
         )
 
 
@@ -61,11 +66,13 @@ class NStep:
         self.n, self.gamma, self.replay = n, gamma, replay
         self.pending = [deque() for _ in range(envs)]
 
-    def add(self, s, a, r, s2, done) -> None:
-        """One environment step of every environment (first axis)."""
+    def add(self, s, a, r, s2, done, label=None) -> None:
+        """One environment step of every environment (first axis);
+        ``label``: the planner's moves in ``s`` (or None)."""
         for k in range(len(s)):
             q = self.pending[k]
-            q.append((s[k].copy(), a[k].copy(), r[k].astype(np.float32)))
+            q.append((s[k].copy(), a[k].copy(), r[k].astype(np.float32),
+                      None if label is None else label[k].copy()))
             if done[k]:
                 while q:
                     self._emit(q, s2[k], True)
@@ -73,9 +80,9 @@ class NStep:
                 self._emit(q, s2[k], False)
 
     def _emit(self, q: deque, s2, done: bool) -> None:
-        s, a, _ = q[0]
+        s, a, _, label = q[0]
         ret = np.zeros_like(q[0][2])
-        for j, (_, _, r) in enumerate(q):
+        for j, (_, _, r, _) in enumerate(q):
             ret += np.float32(self.gamma ** j) * r
-        self.replay.add(s, a, ret, s2, done, np.float32(self.gamma ** len(q)))
+        self.replay.add(s, a, ret, s2, done, np.float32(self.gamma ** len(q)), label)
         q.popleft()

@@ -66,6 +66,14 @@ class TrainConfig:
     demo_fraction: float = 0.0
     #: Rollouts per candidate move of the planner in those episodes.
     demo_samples: int = 32
+    #: Label every state the learner visits with the fleet planner's moves
+    #: (this many iterations per decision; 0: off) and add DQfD's
+    #: large-margin loss: for each boat, max_a [Q(s, a) + margin·(a ≠ a_E)]
+    #: − Q(s, a_E), a_E the planner's move (Hester et al., AAAI 2018).
+    planner_labels: int = 0
+    #: The margin of that loss and its weight next to the TD loss.
+    margin: float = 0.8
+    margin_weight: float = 1.0
     #: Environments stepped together (the paper: one).
     envs: int = 1
     #: Transitions collected before the first gradient step.
@@ -171,9 +179,25 @@ def make_net(cfg: TrainConfig, image_shape) -> torch.nn.Module:
     return arch(c, h, w, cfg.agents, filters=cfg.filters, hidden=cfg.hidden)
 
 
+def margin_loss(q_all: torch.Tensor, label: torch.Tensor, margin: float) -> torch.Tensor:
+    """DQfD's large-margin loss, per boat: ``max_a [Q(s,a) + margin·(a ≠
+    a_E)] − Q(s, a_E)``, averaged over the (sample, boat) pairs that have
+    a label (``label`` ≥ 0); 0 when none has. ``q_all``: [B, N, actions]."""
+    has = label >= 0
+    if not bool(has.any()):
+        return q_all.sum() * 0.0
+    safe = label.clamp(min=0)
+    bonus = torch.full_like(q_all, margin)
+    bonus.scatter_(2, safe.unsqueeze(2), 0.0)
+    worst = (q_all + bonus).max(dim=2).values  # [B, N]
+    expert = q_all.gather(2, safe.unsqueeze(2)).squeeze(2)
+    return (worst - expert)[has].mean()
+
+
 def _gradient_step(net, target, optimiser, replay: Replay, cfg: TrainConfig) -> float:
-    s, a, r, s2, done, discount = replay.sample(cfg.batch_size)
-    q = net(s).gather(2, a.unsqueeze(2)).squeeze(2)  # [B, N]
+    s, a, r, s2, done, discount, label = replay.sample(cfg.batch_size)
+    q_all = net(s)
+    q = q_all.gather(2, a.unsqueeze(2)).squeeze(2)  # [B, N]
     with torch.no_grad():
         # Double DQN, per sample and per boat: the online net picks a', the
         # target net values it.
@@ -181,6 +205,8 @@ def _gradient_step(net, target, optimiser, replay: Replay, cfg: TrainConfig) -> 
         next_q = target(s2).gather(2, best).squeeze(2)  # [B, N]
         y = r + (discount * (1.0 - done)).unsqueeze(1) * next_q
     loss = F.smooth_l1_loss(q, y)
+    if cfg.planner_labels:
+        loss = loss + cfg.margin_weight * margin_loss(q_all, label, cfg.margin)
     optimiser.zero_grad(set_to_none=True)
     loss.backward()
     optimiser.step()
@@ -220,6 +246,11 @@ def train(cfg: TrainConfig) -> TrainResult:
         raise ValueError(f"demo fraction {cfg.demo_fraction}: expected 0..1")
     if cfg.demo_fraction > 0 and cfg.demo_samples < 1:
         raise ValueError(f"demo samples {cfg.demo_samples}: expected at least 1")
+    if cfg.planner_labels < 0 or cfg.margin < 0 or cfg.margin_weight < 0:
+        raise ValueError(f"planner labels {cfg.planner_labels}, margin {cfg.margin}, margin weight "
+                         f"{cfg.margin_weight}: expected ≥ 0")
+    if cfg.planner_labels and cfg.algorithm == "idql":
+        raise ValueError("planner labels: for ddql and dueling (one net commanding the fleet)")
 
     def draw_demo() -> bool:
         # No draw at all without demonstrations: the paper's runs keep their stream.
@@ -271,8 +302,12 @@ def train(cfg: TrainConfig) -> TrainResult:
                 planned = env.plan(cfg.demo_samples)
                 planned = np.where(planned == ACTIONS, q.argmax(axis=2), planned)
                 actions = np.where(demo[:, None], planned, actions).astype(np.int64)
+            labels = None
+            if cfg.planner_labels:
+                labels = env.plan_fleet(cfg.planner_labels, cfg.threads)
+                labels = np.where(labels == ACTIONS, -1, labels).astype(np.int64)
             next_obs, rewards, dones, finished = env.step(actions)
-            nstep.add(obs, actions, rewards, next_obs, dones)
+            nstep.add(obs, actions, rewards, next_obs, dones, labels)
             obs = next_obs
             if len(replay) >= max(cfg.warmup, cfg.batch_size):
                 owed += cfg.envs * cfg.grad_steps_per_env_step

@@ -7,8 +7,10 @@ use std::sync::Arc;
 
 use firmware_sim::batch::{BatchEnv as RustBatchEnv, BatchView};
 use firmware_sim::env::{Charges, EnvConfig, episode_seed};
+use firmware_sim::policy::PlannerPolicy;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3};
 use onboard::boat::map_file;
+use onboard::core::planner::PlannerConfig;
 use onboard::core::world::Map;
 use onboard::core::world::observation::{AGENT_COLOURS, CHANNELS, EGO_ENCODING, SHARED_ENCODING};
 use protocol::Move;
@@ -74,6 +76,8 @@ struct PyBatchEnv {
     inner: RustBatchEnv,
     map: Arc<Map>,
     obs: Vec<f32>,
+    /// One fleet planner per environment (`plan_fleet`), made on first use.
+    planners: Vec<PlannerPolicy>,
 }
 
 #[pymethods]
@@ -115,7 +119,12 @@ impl PyBatchEnv {
         }
         let inner = RustBatchEnv::new(map.clone(), cfg, batch, seed, view).map_err(value_error)?;
         let obs = vec![0.0; inner.observation_stride() * batch];
-        Ok(PyBatchEnv { inner, map, obs })
+        Ok(PyBatchEnv {
+            inner,
+            map,
+            obs,
+            planners: Vec::new(),
+        })
     }
 
     #[getter]
@@ -164,6 +173,38 @@ impl PyBatchEnv {
         let scores = scores.as_slice().map_err(value_error)?;
         let mut out = vec![0i64; b * n];
         self.inner.decide(scores, &mut out).map_err(value_error)?;
+        Ok(PyArray1::from_vec(py, out).reshape([b, n])?.into_any())
+    }
+
+    /// The fleet planner's move codes int64 `[batch, agents]` (0..8, 8 =
+    /// stay): what a boat with the ground truth's view decides with
+    /// `iterations` per decision (`firmware_sim evaluate --policy
+    /// planner:I` in the same episode), the environments split over
+    /// `jobs` threads.
+    #[pyo3(signature = (iterations, jobs=2))]
+    fn plan_fleet<'py>(
+        &mut self,
+        py: Python<'py>,
+        iterations: u32,
+        jobs: usize,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (b, n) = (self.inner.len(), self.inner.agents());
+        let config = PlannerConfig {
+            iterations,
+            ..PlannerConfig::default()
+        };
+        if self.planners.len() != b
+            || self
+                .planners
+                .first()
+                .is_some_and(|p| p.config().iterations != iterations)
+        {
+            self.planners = (0..b).map(|_| PlannerPolicy::new(config)).collect();
+        }
+        let mut out = vec![0i64; b * n];
+        let (inner, planners) = (&self.inner, &mut self.planners);
+        py.detach(|| inner.planner_moves(planners, jobs, &mut out))
+            .map_err(value_error)?;
         Ok(PyArray1::from_vec(py, out).reshape([b, n])?.into_any())
     }
 
