@@ -22,8 +22,11 @@ FIELD="--trunk field --filters 32 --conv-layers 4 --target-sync-episodes 10"
 # Session 5: a shorter horizon and half the episodes played by the rollout
 # planner (demonstrations in the replay memory; docs/RESULTS.md).
 DEMO="--gamma 0.8 --demo-fraction 0.5"
+# Session 8: every state the learner visits labelled with the fleet
+# planner's moves (1000 iterations) and DQfD's large-margin loss beside
+# the TD loss; capped at 30 minutes (docs/RESULTS.md).
 declare -A ARGS=(
-    [ddql_n3]="--agents 3 --algorithm ddql --episodes 3000 $FIELD --gamma 0.8"
+    [ddql_n3]="--agents 3 --algorithm ddql --episodes 3000 $FIELD --gamma 0.8 --planner-labels 1000 --max-seconds 1800"
     [ddql_n1]="--agents 1 --algorithm ddql --episodes 1500 $FIELD"
     [ddql_n2]="--agents 2 --algorithm ddql --episodes 2000 $FIELD $DEMO --demo-samples 128"
     [ddql_n4]="--agents 4 --algorithm ddql --episodes 3000 $FIELD --gamma 0.8"

@@ -174,24 +174,18 @@ fn the_same_view_and_seed_give_the_same_plan_on_every_boat() {
         iterations: 500,
         ..PlannerConfig::default()
     };
-    let a = plan(
-        &mut Planner::new(config),
-        &map,
-        &visits,
-        &boats,
-        30,
-        None,
-        false,
-    );
-    let b = plan(
-        &mut Planner::new(config),
-        &map,
-        &visits,
-        &boats,
-        30,
-        None,
-        false,
-    );
+    // Two boats, each with its own planner.
+    let [a, b] = [0, 1].map(|_| {
+        plan(
+            &mut Planner::new(config),
+            &map,
+            &visits,
+            &boats,
+            30,
+            None,
+            false,
+        )
+    });
     assert_eq!(a, b);
     assert_eq!(a.1.iterations, 500);
 }
