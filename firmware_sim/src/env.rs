@@ -260,17 +260,7 @@ impl Env {
 
     /// The boats as the observation paints them.
     pub fn marks(&self) -> [BoatMark; MAX_BOATS] {
-        let mut marks = [BoatMark {
-            cell: Cell::new(0, 0),
-            dead: true,
-        }; MAX_BOATS];
-        for (m, b) in marks.iter_mut().zip(&self.boats) {
-            *m = BoatMark {
-                cell: b.cell,
-                dead: b.dead,
-            };
-        }
-        marks
+        step::marks(&self.boats)
     }
 
     /// Length of one observation image.

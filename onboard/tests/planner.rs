@@ -9,10 +9,8 @@ mod common;
 
 use onboard::core::baseline::greedy_moves;
 use onboard::core::capacity::{MAX_BOATS, MAX_CELLS};
-use onboard::core::planner::{
-    FirstStepMask, Plan, Planner, PlannerConfig, Start, Tail, marks, play,
-};
-use onboard::core::world::step::Boat;
+use onboard::core::planner::{FirstStepMask, Plan, Planner, PlannerConfig, Start, Tail, play};
+use onboard::core::world::step::{Boat, marks};
 use onboard::core::world::{Map, VisitState};
 use onboard::protocol::{Cell, Move};
 

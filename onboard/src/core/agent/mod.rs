@@ -675,6 +675,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                 .decide_fallback(&careful_situation, &marks[..n], &mut own[..n]);
             moves[me] = own[me];
         }
+        // Apart from the block above: it borrows the map, the event needs all of `self`.
         if timed_out {
             self.event(Event::PlannerTimedOut { step: k });
             self.stats.planner_timeouts += 1;

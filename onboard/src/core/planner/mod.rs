@@ -17,12 +17,13 @@
 
 mod rollout;
 
-pub use rollout::{MAX_HORIZON, Plan, Start, Tail, marks, play};
+pub use rollout::{MAX_HORIZON, Plan, Start, Tail, play};
 
 use protocol::Move;
 
 use crate::core::baseline::{deconflict, greedy_scores};
 use crate::core::capacity::{MAX_BOATS, MAX_CELLS};
+use crate::core::world::step::marks;
 use crate::core::world::{Map, VisitState};
 
 /// What bounds and tunes a search.

@@ -7,8 +7,8 @@ use protocol::{Cell, Move};
 use crate::core::baseline::greedy_moves;
 use crate::core::capacity::MAX_BOATS;
 use crate::core::world::reward::{COLLISION_PENALTY, ILLEGAL_MOVE_PENALTY, travel_reward};
-use crate::core::world::step::{self, Boat};
-use crate::core::world::{BoatMark, Map, VisitState};
+use crate::core::world::step::{self, Boat, marks};
+use crate::core::world::{Map, VisitState};
 
 /// The most steps a plan looks ahead.
 pub const MAX_HORIZON: usize = 64;
@@ -174,16 +174,4 @@ fn greedy_around(
         }
     }
     best.map_or(Move::Stay, |(_, m)| m)
-}
-
-/// The boats as the observation (and the greedy rule) sees them.
-pub fn marks(boats: &[Boat]) -> [BoatMark; MAX_BOATS] {
-    let mut marks = [BoatMark {
-        cell: Cell::new(u8::MAX, u8::MAX),
-        dead: true,
-    }; MAX_BOATS];
-    for (m, b) in marks.iter_mut().zip(boats) {
-        *m = b.mark();
-    }
-    marks
 }

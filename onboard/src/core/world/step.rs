@@ -73,6 +73,19 @@ impl Boat {
     }
 }
 
+/// The boats as the observation (and the greedy rule) sees them; entries
+/// past `boats` are dead marks off the grid.
+pub fn marks(boats: &[Boat]) -> [BoatMark; MAX_BOATS] {
+    let mut marks = [BoatMark {
+        cell: Cell::new(u8::MAX, u8::MAX),
+        dead: true,
+    }; MAX_BOATS];
+    for (m, b) in marks.iter_mut().zip(boats) {
+        *m = b.mark();
+    }
+    marks
+}
+
 /// Plays step `t` → `t + 1`: boat `i` executes `executed[i]` (ignored for
 /// a dead boat; missing entries are `Stay`). Moves the boats, records
 /// their samples in `visits` at `t + 1` and spends their batteries. Boats
