@@ -277,6 +277,24 @@ impl BatchEnv {
 }
 
 impl BatchEnv {
+    /// Which of the 8 moves (`Move::ACTIONS` order) each boat may take now,
+    /// into `out` (`[batch, agents, 8]`): the move stays on the water. A
+    /// dead boat, or one with no such move, has none.
+    pub fn legal_moves(&self, out: &mut [bool]) -> Result<(), BatchError> {
+        let n = self.agents();
+        check("legal moves", self.len() * n * 8, out.len())?;
+        for (env, rows) in self.envs.iter().zip(out.chunks_mut(n * 8)) {
+            for (boat, row) in env.boats().iter().zip(rows.chunks_mut(8)) {
+                for (slot, m) in row.iter_mut().zip(Move::ACTIONS) {
+                    *slot = !boat.dead && env.map().target(boat.cell, m).is_some();
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl BatchEnv {
     /// The rollout planner's move codes `[batch, agents]` for every
     /// environment, each planned with its episode's seed: the moves
     /// `firmware_sim evaluate --policy rollout:K` makes in that episode.

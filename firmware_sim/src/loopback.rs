@@ -387,6 +387,7 @@ pub fn run_processes(
                 planner: true,
                 iterations: Some(c.iterations),
                 horizon: Some(c.horizon),
+                tail: Some(c.tail),
                 wall_ms: None,
                 seed: Some(spec.seed),
             }),

@@ -175,9 +175,17 @@ struct EvaluateArgs {
     #[command(flatten)]
     world: WorldArgs,
     /// lawnmower, greedy, random, rollout[:SAMPLES] (a planner on the ground
-    /// truth: the headroom over greedy), or an exported model FILE.onnx.
+    /// truth: the headroom over greedy), planner[:ITERATIONS] (the boat's
+    /// fleet planner, greedy its warm start), an exported model FILE.onnx,
+    /// or FILE.onnx+planner[:ITERATIONS] (the planner, the network's move a
+    /// second warm start).
     #[arg(long)]
     policy: String,
+    /// The fleet planner decides, this many iterations per decision, the
+    /// policy (a FILE.onnx, or greedy) its warm start: the same as
+    /// --policy FILE.onnx+planner:I (or planner:I).
+    #[arg(long)]
+    planner: Option<u32>,
     #[arg(long, default_value_t = 100)]
     episodes: u64,
     #[arg(long, default_value_t = 0)]
@@ -282,7 +290,18 @@ fn evaluate(args: EvaluateArgs) -> Result<(), String> {
     let (map, name, cfg) = load(&args.world)?;
     let env = firmware_sim::env::Env::new(map.clone(), cfg.clone(), args.seed)
         .map_err(|e| e.to_string())?;
-    let mut policy = policy::by_name(&args.policy, &env)?;
+    let spec = match args.planner {
+        None => args.policy.clone(),
+        Some(i) if args.policy.ends_with(".onnx") => format!("{}+planner:{i}", args.policy),
+        Some(i) if args.policy == "greedy" => format!("planner:{i}"),
+        Some(_) => {
+            return Err(format!(
+                "--planner with --policy {}: expected a FILE.onnx or greedy as the planner's warm start",
+                args.policy
+            ));
+        }
+    };
+    let mut policy = policy::by_name(&spec, &env)?;
     let max_w = cfg.mission_steps;
     let report = eval::evaluate(
         map.clone(),

@@ -2,8 +2,8 @@
 //! greedy) and uniformly random legal moves.
 
 use onboard::core::baseline::{LawnMower, greedy_moves};
-use onboard::core::pilot::{Decision, FallbackKind, Pilot, Situation};
-use onboard::core::planner::{Planner, PlannerConfig, Start};
+use onboard::core::pilot::{Decision, FallbackKind, Lookahead, Pilot, Situation};
+use onboard::core::planner::{PlanRequest, Planner, PlannerConfig, Start};
 use protocol::Move;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -218,7 +218,7 @@ impl PlannerPolicy {
 
 impl SimPolicy for PlannerPolicy {
     fn name(&self) -> String {
-        format!("planner:{}", self.planner.config().iterations)
+        format!("planner:{}", budget_name(self.planner.config()))
     }
 
     fn reset(&mut self, _env: &Env, seed: u64) {
@@ -234,25 +234,54 @@ impl SimPolicy for PlannerPolicy {
             failure_probability: env.config().failure_probability as f32,
         };
         let steps_left = env.config().mission_steps.saturating_sub(env.t());
-        self.planner
-            .plan(&start, steps_left, None, self.seed, &mut || false, out);
+        let request = PlanRequest {
+            steps_left,
+            mask: None,
+            seed: self.seed,
+            first: None,
+        };
+        self.planner.plan(&start, &request, &mut || false, out);
     }
+}
+
+/// `ITERATIONS`, then `:HORIZON` and `:TAIL` where off the defaults.
+fn budget_name(config: &PlannerConfig) -> String {
+    let d = PlannerConfig::default();
+    let mut name = config.iterations.to_string();
+    if config.horizon != d.horizon || config.tail != d.tail {
+        name += &format!(":{}", config.horizon);
+    }
+    if config.tail != d.tail {
+        name += &format!(":{}", config.tail);
+    }
+    name
+}
+
+/// A planner budget `ITERATIONS[:HORIZON[:TAIL]]` (the rest at its
+/// defaults; HORIZON ≥ 1).
+fn planner_config(budget: &str) -> Option<PlannerConfig> {
+    let mut parts = budget.split(':');
+    let mut config = PlannerConfig {
+        iterations: parts.next()?.parse().ok()?,
+        ..PlannerConfig::default()
+    };
+    if let Some(h) = parts.next() {
+        config.horizon = h.parse().ok().filter(|&h| h >= 1)?;
+    }
+    if let Some(t) = parts.next() {
+        config.tail = t.parse().ok()?;
+    }
+    parts.next().is_none().then_some(config)
 }
 
 /// A baseline by name: `lawnmower`, `greedy`, `random`, `rollout` (the
 /// ground-truth rollout planner, [`RolloutPolicy::DEFAULT_SAMPLES`]
 /// rollouts per move; `rollout:K` for K, at least one) or `planner` (the
 /// boat's fleet planner at its default budget; `planner:I` for I
-/// iterations).
+/// iterations, `planner:I:H` also looking H steps ahead).
 pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
-    if let Some(i) = name.strip_prefix("planner:") {
-        return match i.parse::<u32>() {
-            Ok(iterations) => Some(Box::new(PlannerPolicy::new(PlannerConfig {
-                iterations,
-                ..PlannerConfig::default()
-            }))),
-            _ => None,
-        };
+    if let Some(budget) = name.strip_prefix("planner:") {
+        return planner_config(budget).map(|c| Box::new(PlannerPolicy::new(c)) as Box<dyn SimPolicy>);
     }
     if let Some(k) = name.strip_prefix("rollout:") {
         return match k.parse::<u64>() {
@@ -273,12 +302,14 @@ pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
 /// An exported model run by tract on the boat's own code path
 /// ([`onboard::core::pilot::Pilot`]): the observation its layout asks for (one
 /// shared image or one ego image per boat), the network's Q-values, then
-/// the boats' conflict rule.
+/// the boats' conflict rule. [`ModelPolicy::with_planner`]: the boat's
+/// fleet planner decides, the network's move its second warm start.
 #[derive(Debug)]
 pub struct ModelPolicy {
     name: String,
     pilot: Pilot<onboard::boat::model::TractPolicy>,
     scratch: Vec<f32>,
+    planner: Option<PlannerConfig>,
 }
 
 impl ModelPolicy {
@@ -304,7 +335,17 @@ impl ModelPolicy {
                 .unwrap_or_else(|| "model".into()),
             pilot,
             scratch,
+            planner: None,
         })
+    }
+
+    /// This policy with the fleet planner deciding (seeded from each
+    /// episode's seed, as a mission seeds its boats).
+    pub fn with_planner(mut self, config: PlannerConfig) -> ModelPolicy {
+        self.name = format!("{}+planner:{}", self.name, budget_name(&config));
+        self.pilot = self.pilot.with_planner(config, 0);
+        self.planner = Some(config);
+        self
     }
 }
 
@@ -313,7 +354,11 @@ impl SimPolicy for ModelPolicy {
         self.name.clone()
     }
 
-    fn reset(&mut self, _env: &Env, _seed: u64) {}
+    fn reset(&mut self, _env: &Env, seed: u64) {
+        if let Some(config) = self.planner {
+            self.pilot.set_planner(config, seed);
+        }
+    }
 
     fn act(&mut self, env: &Env, out: &mut [Move]) {
         let marks = env.marks();
@@ -324,14 +369,30 @@ impl SimPolicy for ModelPolicy {
             boats: &marks[..out.len()],
             avoid: None,
         };
-        match self.pilot.decide(&situation, &mut self.scratch, out) {
-            Decision::Network => {}
+        let batteries: Vec<Option<u32>> = env.boats().iter().map(|b| b.battery).collect();
+        let ahead = Lookahead {
+            steps_left: env.config().mission_steps.saturating_sub(env.t()),
+            batteries: &batteries,
+        };
+        let decision =
+            self.pilot
+                .decide_ahead(&situation, &ahead, &mut self.scratch, out, &mut || false);
+        match decision {
+            Decision::Network | Decision::Fallback(_) => {}
+            Decision::Planner {
+                network_error: None,
+                ..
+            } => {}
             // A model that loaded never fails on a well-sized buffer; if it
-            // does, that step is the fallback's, as on the boat, and said.
-            Decision::NetworkFailed { fallback, error } => {
-                eprintln!("firmware_sim: {error}; step decided by {}", fallback.name());
+            // does, that step is the fallback's (or greedy's warm start),
+            // as on the boat, and said.
+            Decision::NetworkFailed { error, .. }
+            | Decision::Planner {
+                network_error: Some(error),
+                ..
+            } => {
+                eprintln!("firmware_sim: {error}; step decided without the network");
             }
-            Decision::Fallback(_) | Decision::Planner(_) => {}
         }
     }
 }
@@ -339,6 +400,21 @@ impl SimPolicy for ModelPolicy {
 /// A policy by name: a [`baseline`] or an exported model `FILE.onnx`
 /// (checked against `env`'s map and fleet).
 pub fn by_name(name: &str, env: &Env) -> Result<Box<dyn SimPolicy>, String> {
+    if let Some((model, planner)) = name.split_once("+planner")
+        && model.ends_with(".onnx")
+    {
+        let config = match planner.strip_prefix(':') {
+            None if planner.is_empty() => Some(PlannerConfig::default()),
+            Some(budget) => planner_config(budget),
+            None => None,
+        }
+        .ok_or_else(|| {
+            format!("--policy {name}: expected FILE.onnx+planner[:ITERATIONS[:HORIZON ≥ 1]]")
+        })?;
+        return ModelPolicy::load(std::path::Path::new(model), env)
+            .map(|m| Box::new(m.with_planner(config)) as Box<dyn SimPolicy>)
+            .map_err(|e| format!("--policy {name}: {e}"));
+    }
     if name.ends_with(".onnx") {
         return ModelPolicy::load(std::path::Path::new(name), env)
             .map(|m| Box::new(m) as Box<dyn SimPolicy>)
@@ -346,7 +422,7 @@ pub fn by_name(name: &str, env: &Env) -> Result<Box<dyn SimPolicy>, String> {
     }
     baseline(name).ok_or_else(|| {
         format!(
-            "unknown --policy {name:?}: expected lawnmower, greedy, random, rollout[:SAMPLES ≥ 1], planner[:ITERATIONS] or a FILE.onnx"
+            "unknown --policy {name:?}: expected lawnmower, greedy, random, rollout[:SAMPLES ≥ 1], planner[:ITERATIONS[:HORIZON]], a FILE.onnx or FILE.onnx+planner[:ITERATIONS[:HORIZON]]"
         )
     })
 }

@@ -369,6 +369,7 @@ fn the_planner_is_configured_by_pilot_and_its_bounds_are_named() {
         ),
         ("planner = true\nhorizon = 65", "pilot.horizon"),
         ("planner = true\nhorizon = 0", "pilot.horizon"),
+        ("planner = true\ntail = 65", "pilot.tail"),
         ("planner = true\nwall_ms = 810000", "pilot.wall_ms"),
         ("planner = true\nwall_ms = 0", "pilot.wall_ms"),
         ("planner = true\nbudget = 3", "budget"),

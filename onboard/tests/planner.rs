@@ -3,13 +3,17 @@
 //! battery that ends), a plan greedy cannot see, and the search's
 //! promises: the same plan for the same view and seed, never worse than
 //! its warm start, the warm start when the clock runs out, the careful
-//! rule's mask obeyed.
+//! rule's mask obeyed, an offered first move (the network's) taken as
+//! the warm start when it scores better, and no plan carried from one
+//! step to the next.
 
 mod common;
 
 use onboard::core::baseline::greedy_moves;
 use onboard::core::capacity::{MAX_BOATS, MAX_CELLS};
-use onboard::core::planner::{FirstStepMask, Plan, Planner, PlannerConfig, Start, Tail, play};
+use onboard::core::planner::{
+    FirstStepMask, Plan, PlanRequest, Planner, PlannerConfig, Start, Tail, WarmStart, play,
+};
 use onboard::core::world::step::{Boat, marks};
 use onboard::core::world::{Map, VisitState};
 use onboard::protocol::{Cell, Move};
@@ -111,6 +115,20 @@ fn plan(
     mask: Option<FirstStepMask<'_>>,
     out_of_time: bool,
 ) -> (Vec<Move>, onboard::core::planner::PlanReport) {
+    plan_offered(planner, map, visits, boats, steps_left, mask, None, out_of_time)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn plan_offered(
+    planner: &mut Planner,
+    map: &Map,
+    visits: &VisitState,
+    boats: &[Boat],
+    steps_left: u32,
+    mask: Option<FirstStepMask<'_>>,
+    first: Option<&[Move]>,
+    out_of_time: bool,
+) -> (Vec<Move>, onboard::core::planner::PlanReport) {
     let start = Start {
         map,
         visits,
@@ -119,7 +137,13 @@ fn plan(
         failure_probability: planner.config().failure_probability,
     };
     let mut out = vec![Move::Stay; boats.len()];
-    let report = planner.plan(&start, steps_left, mask, 42, &mut || out_of_time, &mut out);
+    let request = PlanRequest {
+        steps_left,
+        mask,
+        seed: 42,
+        first,
+    };
+    let report = planner.plan(&start, &request, &mut || out_of_time, &mut out);
     (out, report)
 }
 
@@ -136,6 +160,7 @@ fn the_planner_goes_the_long_way_to_the_best_cell() {
     let mut planner = Planner::new(PlannerConfig {
         iterations: 200,
         horizon: 30,
+        tail: 0,
         failure_probability: 0.0,
     });
     let (moves, report) = plan(&mut planner, &map, &visits, &boats, 2, None, false);
@@ -143,6 +168,77 @@ fn the_planner_goes_the_long_way_to_the_best_cell() {
     assert!((report.warm_start - 0.6).abs() < 1e-6, "{report:?}");
     assert!((report.objective - 1.1).abs() < 1e-6, "{report:?}");
     assert_eq!(report.horizon, 2);
+}
+
+#[test]
+fn an_offered_first_move_that_scores_better_is_the_warm_start() {
+    // The corridor above with no search at all: greedy's E scores 0.6,
+    // the offered W (then greedy: W again... the west end) 0.1 + 1.0.
+    let map = corridor([1.0, 0.1, 0.0, 0.3, 0.3]);
+    let visits = VisitState::new(30);
+    let boats = [boat(1, 3)];
+    let mut planner = Planner::new(PlannerConfig {
+        iterations: 0,
+        horizon: 30,
+        tail: 0,
+        failure_probability: 0.0,
+    });
+    let (moves, r) = plan_offered(&mut planner, &map, &visits, &boats, 2, None, Some(&[Move::W]), false);
+    assert_eq!(moves, [Move::W]);
+    assert_eq!(r.warm, WarmStart::Offered);
+    assert!((r.warm_start - 1.1).abs() < 1e-6, "{r:?}");
+    // Offered a worse move (stay: 0 then 0.3), greedy's stays the warm start.
+    let (moves, r) = plan_offered(&mut planner, &map, &visits, &boats, 2, None, Some(&[Move::Stay]), false);
+    assert_eq!(moves, [Move::E]);
+    assert_eq!(r.warm, WarmStart::Greedy);
+    assert!((r.warm_start - 0.6).abs() < 1e-6, "{r:?}");
+    // The careful rule's mask forbids the offered move: not taken.
+    let mut cells = [false; MAX_CELLS];
+    cells[map.index(Cell::new(1, 2)).unwrap()] = true;
+    let mask = FirstStepMask {
+        boat: 0,
+        cells: &cells,
+    };
+    let (moves, r) = plan_offered(&mut planner, &map, &visits, &boats, 2, Some(mask), Some(&[Move::W]), false);
+    assert_eq!(moves, [Move::E]);
+    assert_eq!(r.warm, WarmStart::Greedy);
+}
+
+#[test]
+fn nothing_of_the_last_step_is_carried_into_the_next_plan() {
+    // A planner that planned step 0 plans step 1 as a fresh planner does:
+    // only the view, the seed and the step go in (a plan carried over
+    // would let boats with equal views plan apart).
+    let (map, visits, boats) = fleet_scene();
+    let config = PlannerConfig {
+        iterations: 400,
+        ..PlannerConfig::default()
+    };
+    let at = |planner: &mut Planner, t: u32, boats: &[Boat]| {
+        let start = Start {
+            map: &map,
+            visits: &visits,
+            t,
+            boats,
+            failure_probability: 0.05,
+        };
+        let request = PlanRequest {
+            steps_left: 30 - t,
+            mask: None,
+            seed: 42,
+            first: None,
+        };
+        let mut out = vec![Move::Stay; boats.len()];
+        let report = planner.plan(&start, &request, &mut || false, &mut out);
+        (out, report)
+    };
+    let mut used = Planner::new(config);
+    let (first, _) = at(&mut used, 0, &boats);
+    let mut moved = boats;
+    for (b, &m) in moved.iter_mut().zip(&first) {
+        b.cell = map.target(b.cell, m).unwrap_or(b.cell);
+    }
+    assert_eq!(at(&mut used, 1, &moved), at(&mut Planner::new(config), 1, &moved));
 }
 
 /// Four boats on the 14×10 lake, part of it visited.

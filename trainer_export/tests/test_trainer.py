@@ -23,7 +23,8 @@ from trainer_export.export import export_policy
 from trainer_export.nets import ACTIONS, DuelingQNet, FieldQNet
 from trainer_export.replay import NStep, Replay
 from trainer_export.evaluate import evaluate
-from trainer_export.train import TrainConfig, _learning_rate, make_net, margin_loss, train
+from trainer_export.train import (TrainConfig, _learning_rate, legal_argmax, make_net, margin_loss, random_legal,
+                                   train)
 
 REPO = Path(__file__).resolve().parents[2]
 MAP = str(REPO / "maps" / "ypacarai_14x10")
@@ -285,6 +286,46 @@ def test_margin_loss_is_dqfd_worked_by_hand():
     # Unlabelled boats (-1) are left out; none labelled: no loss.
     assert margin_loss(q, torch.tensor([[-1, 2]]), 0.8).item() == pytest.approx(2.8)
     assert margin_loss(q, torch.tensor([[-1, -1]]), 0.8).item() == 0.0
+
+
+def test_legal_moves_are_the_moves_the_environment_does_not_punish_as_illegal():
+    # One boat, no move failures: a move the binding calls illegal costs the
+    # environment's illegal-move penalty (-5), a legal one earns >= 0.
+    for seed in range(4):
+        legal = _env.BatchEnv(MAP, 1, 1, seed, failure_probability=0.0).legal_moves()
+        assert legal.shape == (1, 1, ACTIONS)
+        for move in range(ACTIONS):
+            env = _env.BatchEnv(MAP, 1, 1, seed, failure_probability=0.0)
+            _, rewards, _, _ = env.step(np.array([[move]], dtype=np.int64))
+            assert (rewards[0, 0] >= 0.0) == bool(legal[0, 0, move]), (seed, move, rewards)
+            assert legal[0, 0, move] or rewards[0, 0] == pytest.approx(-5.0)
+
+
+def test_legal_argmax_and_random_legal_pick_only_legal_moves():
+    q = torch.tensor([[[5.0, 1.0, 3.0], [2.0, 9.0, 0.0], [1.0, 2.0, 3.0]]])
+    legal = torch.tensor([[[False, True, True], [True, False, True], [False, False, False]]])
+    # Best legal: 3.0 (index 2), 2.0 (index 0); no legal move: the plain argmax.
+    assert legal_argmax(q, legal).squeeze(-1).tolist() == [[2, 0, 2]]
+    rng = np.random.default_rng(0)
+    mask = np.array([[True, False, True, False]] * 4000)
+    drawn = random_legal(rng, mask)
+    assert set(drawn.tolist()) == {0, 2}
+    assert abs((drawn == 0).mean() - 0.5) < 0.03  # uniform among the legal ones
+    assert set(random_legal(rng, np.zeros((500, 4), bool)).tolist()) == {0, 1, 2, 3}
+
+
+def test_with_legal_moves_only_a_run_never_makes_an_illegal_move(tmp_path):
+    # No move failures, so every illegal move would be the learner's own:
+    # exploration, or the network's argmax where the conflict rule stays.
+    cfg = tiny(tmp_path, trunk="field", filters=4, conv_layers=2, episodes=6, epsilon_start=1.0,
+               epsilon_end=1.0, failure_probability=0.0, legal_moves=True, eval_every=100)
+    train(cfg)
+    rows = list(csv.DictReader(open(tmp_path / "run" / "episodes.csv")))
+    assert len(rows) == 6 and all(int(r["illegal"]) == 0 for r in rows)
+    # The same run exploring over all eight moves does make illegal ones.
+    train(dataclasses.replace(cfg, legal_moves=False, run_dir=str(tmp_path / "all")))
+    rows = list(csv.DictReader(open(tmp_path / "all" / "episodes.csv")))
+    assert sum(int(r["illegal"]) for r in rows) > 0
 
 
 def _fleet_planner_episodes(seed: int, episodes: int, iterations: int) -> list[float]:

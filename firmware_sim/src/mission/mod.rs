@@ -157,10 +157,15 @@ pub fn mission_env(map: Arc<Map>, spec: &MissionSpec) -> Result<Env, String> {
 pub fn run_centralized(map: Arc<Map>, spec: &MissionSpec) -> Result<EpisodeResult, String> {
     let mut env = mission_env(map, spec)?;
     let mut policy: Box<dyn SimPolicy> = match &spec.policy {
-        _ if let Some(config) = spec.planner => Box::new(PlannerPolicy::new(config)),
         PolicySpec::Model(path) => {
-            Box::new(ModelPolicy::load(path, &env).map_err(|e| format!("{}: {e}", path.display()))?)
+            let model =
+                ModelPolicy::load(path, &env).map_err(|e| format!("{}: {e}", path.display()))?;
+            match spec.planner {
+                Some(config) => Box::new(model.with_planner(config)),
+                None => Box::new(model),
+            }
         }
+        _ if let Some(config) = spec.planner => Box::new(PlannerPolicy::new(config)),
         PolicySpec::Baseline(FallbackKind::Greedy) => Box::new(GreedyPolicy),
         PolicySpec::Baseline(FallbackKind::LawnMower) => Box::<LawnMowerPolicy>::default(),
     };

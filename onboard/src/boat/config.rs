@@ -84,9 +84,13 @@ pub struct PilotToml {
     /// Candidate plans per decision: what decides, the same on every boat.
     #[serde(default)]
     pub iterations: Option<u32>,
-    /// Steps looked ahead (1..=64).
+    /// Steps searched (1..=64).
     #[serde(default)]
     pub horizon: Option<u32>,
+    /// Steps after those played by the greedy rule as each plan's
+    /// terminal value (0..=64).
+    #[serde(default)]
+    pub tail: Option<u32>,
     /// The wall-clock cap of one decision, ms: past it the warm start
     /// decides under the careful rule.
     #[serde(default)]
@@ -544,6 +548,12 @@ fn planner_setup(p: &PilotToml, timing: &Timing, fleet_id: u8) -> Result<Planner
             "pilot.horizon: {horizon} is not in 1..={MAX_HORIZON} steps"
         ));
     }
+    let tail = p.tail.unwrap_or(d.tail);
+    if tail > MAX_HORIZON as u32 {
+        return Err(format!(
+            "pilot.tail: {tail} is not in 0..={MAX_HORIZON} steps"
+        ));
+    }
     // The decision is taken at the deadline and must be commanded before
     // the step ends.
     let window = timing.step_ms.saturating_sub(timing.deadline_ms);
@@ -558,6 +568,7 @@ fn planner_setup(p: &PilotToml, timing: &Timing, fleet_id: u8) -> Result<Planner
         config: PlannerConfig {
             iterations,
             horizon,
+            tail,
             ..d
         },
         wall_ms,

@@ -10,7 +10,7 @@ use protocol::Move;
 
 use crate::core::baseline::{LawnMower, deconflict, greedy_scores};
 use crate::core::capacity::{MAX_BOATS, MAX_CELLS};
-use crate::core::planner::{FirstStepMask, PlanReport, Planner, PlannerConfig, Start};
+use crate::core::planner::{FirstStepMask, PlanReport, PlanRequest, Planner, PlannerConfig, Start};
 use crate::core::policy::{Policy, QRow};
 use crate::core::world::observation::{View, observation_len, write_observation};
 use crate::core::world::step::Boat;
@@ -93,9 +93,14 @@ pub struct Lookahead<'a> {
 /// Who took a decision.
 #[derive(Debug, PartialEq)]
 pub enum Decision<E> {
-    /// The fleet planner: its objective, budget used and whether the
-    /// clock stopped it (then its greedy warm start decided).
-    Planner(PlanReport),
+    /// The fleet planner: its objective, budget used, warm start and
+    /// whether the clock stopped it (then its better warm start decided).
+    /// `network_error`: the network, asked for a warm start, failed (the
+    /// planner then started from greedy alone).
+    Planner {
+        report: PlanReport,
+        network_error: Option<E>,
+    },
     /// The network's Q-values, through the conflict rule.
     Network,
     /// The fallback: the pilot has no network.
@@ -148,8 +153,13 @@ impl<P: Policy> Pilot<P> {
     /// This pilot with the fleet planner deciding ([`Pilot::decide_ahead`]),
     /// seeded with the mission's `seed` (the same on every boat).
     pub fn with_planner(mut self, config: PlannerConfig, seed: u64) -> Pilot<P> {
-        self.planner = Some((Planner::new(config), seed));
+        self.set_planner(config, seed);
         self
+    }
+
+    /// Replaces the planner (and its seed): a new mission.
+    pub fn set_planner(&mut self, config: PlannerConfig, seed: u64) {
+        self.planner = Some((Planner::new(config), seed));
     }
 
     pub fn planner_config(&self) -> Option<&PlannerConfig> {
@@ -157,10 +167,12 @@ impl<P: Policy> Pilot<P> {
     }
 
     /// One move per boat from the fleet planner when there is one (else as
-    /// [`Pilot::decide`]). `out_of_time` is the wall-clock cap: once it
-    /// says yes the planner stops and its greedy warm start decides
-    /// (`timed_out`); the caller then applies the careful rule
-    /// ([`Pilot::decide_fallback`] with every peer's next cells avoided).
+    /// [`Pilot::decide`]). With a network, the network's joint move (under
+    /// the careful rule and the conflict rule) is offered as a second warm
+    /// start. `out_of_time` is the wall-clock cap: once it says yes the
+    /// planner stops and its better warm start decides (`timed_out`); the
+    /// caller then applies the careful rule ([`Pilot::decide_fallback`]
+    /// with every peer's next cells avoided).
     pub fn decide_ahead(
         &mut self,
         s: &Situation<'_>,
@@ -169,10 +181,25 @@ impl<P: Policy> Pilot<P> {
         out: &mut [Move],
         out_of_time: &mut dyn FnMut() -> bool,
     ) -> Decision<PilotError<P::Error>> {
+        if self.planner.is_none() {
+            return self.decide(s, scratch, out);
+        }
+        let n = out.len().min(s.boats.len()).min(MAX_BOATS);
+        let mut offered = [Move::Stay; MAX_BOATS];
+        let mut network_error = None;
+        let first = match self.network.as_mut() {
+            Some(network) => match Self::network_moves(network, s, scratch, &mut offered[..n]) {
+                Ok(()) => Some(&offered[..n]),
+                Err(error) => {
+                    network_error = Some(error);
+                    None
+                }
+            },
+            None => None,
+        };
         let Some((planner, seed)) = self.planner.as_mut() else {
             return self.decide(s, scratch, out);
         };
-        let n = out.len().min(s.boats.len()).min(MAX_BOATS);
         let mut boats = [Boat {
             cell: protocol::Cell::new(0, 0),
             battery: None,
@@ -196,15 +223,17 @@ impl<P: Policy> Pilot<P> {
             boat: a.boat,
             cells: a.cells,
         });
-        let report = planner.plan(
-            &start,
-            ahead.steps_left,
+        let request = PlanRequest {
+            steps_left: ahead.steps_left,
             mask,
-            *seed,
-            out_of_time,
-            &mut out[..n],
-        );
-        Decision::Planner(report)
+            seed: *seed,
+            first,
+        };
+        let report = planner.plan(&start, &request, out_of_time, &mut out[..n]);
+        Decision::Planner {
+            report,
+            network_error,
+        }
     }
 
     /// The boats the network commands (`None` without a network).
@@ -245,14 +274,8 @@ impl<P: Policy> Pilot<P> {
             self.decide_fallback(s, boats, out);
             return Decision::Fallback(self.fallback);
         };
-        match Self::run_network(network, s, boats, scratch) {
-            Ok(mut q) => {
-                if let Some(avoid) = s.avoid {
-                    avoid.mask(s.map, boats, &mut q[..n]);
-                }
-                deconflict(s.map, boats, &q[..n], out);
-                Decision::Network
-            }
+        match Self::network_moves(network, s, scratch, out) {
+            Ok(()) => Decision::Network,
             Err(error) => {
                 self.decide_fallback(s, boats, out);
                 Decision::NetworkFailed {
@@ -261,6 +284,24 @@ impl<P: Policy> Pilot<P> {
                 }
             }
         }
+    }
+
+    /// The network's joint move into `out` (one per boat of `s`): its
+    /// Q-values, the careful rule's mask, then the conflict rule.
+    fn network_moves(
+        network: &mut P,
+        s: &Situation<'_>,
+        scratch: &mut [f32],
+        out: &mut [Move],
+    ) -> Result<(), PilotError<P::Error>> {
+        let n = out.len();
+        let boats = &s.boats[..n];
+        let mut q = Self::run_network(network, s, boats, scratch)?;
+        if let Some(avoid) = s.avoid {
+            avoid.mask(s.map, boats, &mut q[..n]);
+        }
+        deconflict(s.map, boats, &q[..n], out);
+        Ok(())
     }
 
     fn run_network(

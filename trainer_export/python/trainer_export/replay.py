@@ -11,10 +11,12 @@ import torch
 
 class Replay:
     """Ring buffer of transitions ``(s, a[agents], r[agents], s', done,
-    discount, label[agents])``: ``discount`` is what the bootstrapped value
-    of ``s'`` is multiplied by (gamma for a one-step transition, gamma^n for
-    n steps); ``label`` is the planner's move for each boat in ``s`` (-1:
-    none, e.g. it would stay, which the network cannot say)."""
+    discount, label[agents], legal'[agents, 8])``: ``discount`` is what the
+    bootstrapped value of ``s'`` is multiplied by (gamma for a one-step
+    transition, gamma^n for n steps); ``label`` is the planner's move for
+    each boat in ``s`` (-1: none, e.g. it would stay, which the network
+    cannot say); ``legal'`` the moves each boat may take in ``s'`` (all
+    when not given)."""
 
     def __init__(self, capacity: int, obs_shape: tuple[int, ...], agents: int, rng: np.random.Generator):
         self.capacity = capacity
@@ -26,18 +28,21 @@ class Replay:
         self.done = np.zeros((capacity,), np.float32)
         self.discount = np.zeros((capacity,), np.float32)
         self.label = np.full((capacity, agents), -1, np.int64)
+        self.legal2 = np.ones((capacity, agents, 8), bool)
         self.size = 0
         self.cursor = 0
 
     def __len__(self) -> int:
         return self.size
 
-    def add(self, s, a, r, s2, done, discount: float, label=None) -> None:
-        """Adds one transition (``label``: the planner's moves in ``s``)."""
+    def add(self, s, a, r, s2, done, discount: float, label=None, legal2=None) -> None:
+        """Adds one transition (``label``: the planner's moves in ``s``;
+        ``legal2``: the legal moves in ``s'``)."""
         i = self.cursor
         self.s[i], self.a[i], self.r[i], self.s2[i] = s, a, r, s2
         self.done[i], self.discount[i] = float(done), discount
         self.label[i] = -1 if label is None else label
+        self.legal2[i] = True if legal2 is None else legal2
         self.cursor = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
@@ -51,6 +56,7 @@ class Replay:
             torch.from_numpy(self.done[idx]),
             torch.from_numpy(self.discount[idx]),
             torch.from_numpy(self.label[idx]),
+            torch.from_numpy(self.legal2[idx]),
         )
 
 
@@ -66,23 +72,25 @@ class NStep:
         self.n, self.gamma, self.replay = n, gamma, replay
         self.pending = [deque() for _ in range(envs)]
 
-    def add(self, s, a, r, s2, done, label=None) -> None:
+    def add(self, s, a, r, s2, done, label=None, legal2=None) -> None:
         """One environment step of every environment (first axis);
-        ``label``: the planner's moves in ``s`` (or None)."""
+        ``label``: the planner's moves in ``s`` (or None); ``legal2``: the
+        legal moves in ``s2`` (or None: all)."""
         for k in range(len(s)):
             q = self.pending[k]
             q.append((s[k].copy(), a[k].copy(), r[k].astype(np.float32),
                       None if label is None else label[k].copy()))
+            after = None if legal2 is None else legal2[k]
             if done[k]:
                 while q:
-                    self._emit(q, s2[k], True)
+                    self._emit(q, s2[k], True, after)
             elif len(q) == self.n:
-                self._emit(q, s2[k], False)
+                self._emit(q, s2[k], False, after)
 
-    def _emit(self, q: deque, s2, done: bool) -> None:
+    def _emit(self, q: deque, s2, done: bool, legal2) -> None:
         s, a, _, label = q[0]
         ret = np.zeros_like(q[0][2])
         for j, (_, _, r, _) in enumerate(q):
             ret += np.float32(self.gamma ** j) * r
-        self.replay.add(s, a, ret, s2, done, np.float32(self.gamma ** len(q)), label)
+        self.replay.add(s, a, ret, s2, done, np.float32(self.gamma ** len(q)), label, legal2)
         q.popleft()

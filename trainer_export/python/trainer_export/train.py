@@ -74,6 +74,11 @@ class TrainConfig:
     #: The margin of that loss and its weight next to the TD loss.
     margin: float = 0.8
     margin_weight: float = 1.0
+    #: Explore and bootstrap over legal moves only (those that stay on the
+    #: water), as the boats act: a random move is drawn among them, and the
+    #: double-DQN target's argmax at s' is taken among them (the paper: all
+    #: eight moves in both).
+    legal_moves: bool = False
     #: Environments stepped together (the paper: one).
     envs: int = 1
     #: Transitions collected before the first gradient step.
@@ -194,14 +199,31 @@ def margin_loss(q_all: torch.Tensor, label: torch.Tensor, margin: float) -> torc
     return (worst - expert)[has].mean()
 
 
+def legal_argmax(q: torch.Tensor, legal: torch.Tensor) -> torch.Tensor:
+    """The argmax over the last axis among the ``legal`` entries (all of
+    them where a row has none legal), keeping that axis: [..., 1]."""
+    none = ~legal.any(dim=-1, keepdim=True)
+    allowed = legal | none
+    return q.masked_fill(~allowed, -torch.inf).argmax(dim=-1, keepdim=True)
+
+
+def random_legal(rng: np.random.Generator, legal: np.ndarray) -> np.ndarray:
+    """A uniformly random legal move per row of ``legal`` ([..., 8] bool;
+    any move where a row has none legal)."""
+    draw = rng.random(legal.shape)
+    allowed = legal | ~legal.any(axis=-1, keepdims=True)
+    return np.where(allowed, draw, -1.0).argmax(axis=-1)
+
+
 def _gradient_step(net, target, optimiser, replay: Replay, cfg: TrainConfig) -> float:
-    s, a, r, s2, done, discount, label = replay.sample(cfg.batch_size)
+    s, a, r, s2, done, discount, label, legal2 = replay.sample(cfg.batch_size)
     q_all = net(s)
     q = q_all.gather(2, a.unsqueeze(2)).squeeze(2)  # [B, N]
     with torch.no_grad():
-        # Double DQN, per sample and per boat: the online net picks a', the
-        # target net values it.
-        best = net(s2).argmax(dim=2, keepdim=True)  # [B, N, 1]
+        # Double DQN, per sample and per boat: the online net picks a'
+        # (among the legal moves with ``legal_moves``), the target net values it.
+        online = net(s2)
+        best = legal_argmax(online, legal2) if cfg.legal_moves else online.argmax(dim=2, keepdim=True)  # [B, N, 1]
         next_q = target(s2).gather(2, best).squeeze(2)  # [B, N]
         y = r + (discount * (1.0 - done)).unsqueeze(1) * next_q
     loss = F.smooth_l1_loss(q, y)
@@ -237,6 +259,7 @@ def train(cfg: TrainConfig) -> TrainResult:
     except (RuntimeError, TypeError):
         optimiser = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     obs = env.reset()
+    legal = env.legal_moves() if cfg.legal_moves else None
     replay = Replay(cfg.memory, obs.shape[1:], cfg.agents, rng)
     nstep = NStep(cfg.n_step, cfg.gamma, cfg.envs, replay)
     if cfg.grad_steps_per_env_step <= 0:
@@ -293,11 +316,20 @@ def train(cfg: TrainConfig) -> TrainResult:
                 q = net(torch.from_numpy(obs)).numpy()
             # Act as the boats do: Q-values through the conflict rule; where
             # it would stay (no allowed move), the raw argmax (the network
-            # has no stay action to learn).
+            # has no stay action to learn; with ``legal_moves``, among the
+            # legal moves).
             greedy = env.decide(np.ascontiguousarray(q, dtype=np.float32))
-            greedy = np.where(greedy == ACTIONS, q.argmax(axis=2), greedy)
+            if cfg.legal_moves:
+                stuck = legal_argmax(torch.from_numpy(q), torch.from_numpy(legal)).squeeze(-1).numpy()
+            else:
+                stuck = q.argmax(axis=2)
+            greedy = np.where(greedy == ACTIONS, stuck, greedy)
             explore = rng.random(greedy.shape) < eps
-            actions = np.where(explore, rng.integers(0, ACTIONS, size=greedy.shape), greedy).astype(np.int64)
+            if cfg.legal_moves:
+                random_moves = random_legal(rng, legal)
+            else:
+                random_moves = rng.integers(0, ACTIONS, size=greedy.shape)
+            actions = np.where(explore, random_moves, greedy).astype(np.int64)
             if demo.any():
                 planned = env.plan(cfg.demo_samples)
                 planned = np.where(planned == ACTIONS, q.argmax(axis=2), planned)
@@ -307,8 +339,9 @@ def train(cfg: TrainConfig) -> TrainResult:
                 labels = env.plan_fleet(cfg.planner_labels, cfg.threads)
                 labels = np.where(labels == ACTIONS, -1, labels).astype(np.int64)
             next_obs, rewards, dones, finished = env.step(actions)
-            nstep.add(obs, actions, rewards, next_obs, dones, labels)
-            obs = next_obs
+            next_legal = env.legal_moves() if cfg.legal_moves else None
+            nstep.add(obs, actions, rewards, next_obs, dones, labels, next_legal)
+            obs, legal = next_obs, next_legal
             if len(replay) >= max(cfg.warmup, cfg.batch_size):
                 owed += cfg.envs * cfg.grad_steps_per_env_step
                 while owed >= 1.0:

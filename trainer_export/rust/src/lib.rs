@@ -176,6 +176,15 @@ impl PyBatchEnv {
         Ok(PyArray1::from_vec(py, out).reshape([b, n])?.into_any())
     }
 
+    /// Which moves each boat may take now: bool `[batch, agents, 8]`
+    /// (true: the move stays on the water; a dead boat has none).
+    fn legal_moves<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let (b, n) = (self.inner.len(), self.inner.agents());
+        let mut out = vec![false; b * n * 8];
+        self.inner.legal_moves(&mut out).map_err(value_error)?;
+        Ok(PyArray1::from_vec(py, out).reshape([b, n, 8])?.into_any())
+    }
+
     /// The fleet planner's move codes int64 `[batch, agents]` (0..8, 8 =
     /// stay): what a boat with the ground truth's view decides with
     /// `iterations` per decision (`firmware_sim evaluate --policy

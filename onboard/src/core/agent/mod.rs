@@ -656,7 +656,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
         if silent {
             self.stats.decisions_with_silent_peers += 1;
         }
-        let timed_out = matches!(&decision, Decision::Planner(r) if r.timed_out);
+        let timed_out = matches!(&decision, Decision::Planner { report, .. } if report.timed_out);
         if timed_out {
             // Out of time: the warm start may differ from what the peers
             // planned, so this boat keeps out of every cell a peer may
@@ -684,9 +684,12 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
             self.stats.careful_decisions += 1;
         }
         match decision {
-            Decision::Planner(_) => {
+            Decision::Planner { network_error, .. } => {
                 self.stats.planner_decisions += 1;
                 self.own.fallback = false;
+                if network_error.is_some() {
+                    self.event(Event::NetworkFailed { step: k });
+                }
             }
             Decision::Network => {
                 self.stats.network_decisions += 1;

@@ -1,23 +1,29 @@
-//! The fleet planner: a search over the fleet's joint paths for the rest
-//! of the mission (up to a horizon), played with the core's step rules,
-//! whose objective counts the expected cost of random move failures.
+//! The fleet planner: a search over the fleet's joint paths for the next
+//! steps (the horizon), played with the core's step rules and followed by
+//! the greedy rule for a further `tail` of steps as each plan's terminal
+//! value, whose objective counts the expected cost of random move failures.
 //! Every boat with the same view computes the same plan: the search is
 //! seeded from the mission and the step only, and the iteration budget —
 //! identical on every boat — decides when it ends.
 //!
 //! The search: the warm start is the greedy rule played forward (its first
-//! step under the careful rule's mask when the view is uncertain); then
-//! late-acceptance hill climbing (Burke & Bykov) over joint plans. Each
-//! iteration changes one boat's move at one step and either keeps the
-//! rest of the plan, lets that boat or the whole fleet re-plan greedily
-//! after it, or swaps two of its consecutive moves. The best plan found
-//! is returned: never worse than the warm start on the objective.
+//! step under the careful rule's mask when the view is uncertain), or a
+//! joint first move the caller offers (the network's) with the greedy rule
+//! after it, whichever scores better; then late-acceptance hill climbing
+//! (Burke & Bykov) over joint plans. Nothing but the view, the mission's
+//! seed and the step goes in: no plan is carried from step to step, since
+//! two boats whose views differed once would then plan apart on equal
+//! views. Each iteration changes one boat's move at one searched step and
+//! either keeps the rest of the plan, lets that boat or the whole fleet
+//! re-plan greedily after it, or swaps two of its consecutive moves. The
+//! best plan found is returned: never worse than the warm start on the
+//! objective.
 //!
 //! No heap: a [`Planner`] holds its plans and scratch (about 14 KiB).
 
 mod rollout;
 
-pub use rollout::{MAX_HORIZON, Plan, Start, Tail, play};
+pub use rollout::{MAX_HORIZON, Plan, Start, Tail, play, play_beyond};
 
 use protocol::Move;
 
@@ -32,8 +38,11 @@ pub struct PlannerConfig {
     /// Candidate plans evaluated per decision: what decides, identical on
     /// every boat.
     pub iterations: u32,
-    /// Steps looked ahead (capped by the mission's end and [`MAX_HORIZON`]).
+    /// Steps searched (capped by the mission's end and [`MAX_HORIZON`]).
     pub horizon: u32,
+    /// Steps after those played by the greedy rule as every plan's
+    /// terminal value (capped by the mission's end and [`MAX_HORIZON`]).
+    pub tail: u32,
     /// The chance that a commanded move fails into a random one (the
     /// environment's p).
     pub failure_probability: f32,
@@ -44,6 +53,7 @@ impl Default for PlannerConfig {
         PlannerConfig {
             iterations: 3000,
             horizon: 30,
+            tail: 0,
             failure_probability: 0.05,
         }
     }
@@ -68,19 +78,44 @@ impl FirstStepMask<'_> {
     }
 }
 
+/// What a search is asked, besides where the fleet stands.
+#[derive(Debug, Clone, Copy)]
+pub struct PlanRequest<'a> {
+    /// Steps left in the mission, this one included (the horizon's cap).
+    pub steps_left: u32,
+    /// The careful rule's cells for one boat's first move, if any.
+    pub mask: Option<FirstStepMask<'a>>,
+    /// The mission's seed (the step is mixed in by the planner).
+    pub seed: u64,
+    /// A joint first move to warm-start from (one per boat, e.g. the
+    /// network's), the greedy rule after it; `None`: greedy only.
+    pub first: Option<&'a [Move]>,
+}
+
+/// Which warm start the search began from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WarmStart {
+    /// The greedy rule played forward.
+    Greedy,
+    /// The offered first move ([`PlanRequest::first`]), then greedy.
+    Offered,
+}
+
 /// What a search did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanReport {
     /// The objective of the plan returned.
     pub objective: f32,
-    /// The objective of the warm start.
+    /// The objective of the better warm start.
     pub warm_start: f32,
+    /// Which warm start that was.
+    pub warm: WarmStart,
     /// Candidate plans evaluated.
     pub iterations: u32,
     /// Steps looked ahead.
     pub horizon: u32,
-    /// The wall-clock cap stopped the search: the warm start's moves were
-    /// returned.
+    /// The wall-clock cap stopped the search: the better warm start's
+    /// moves were returned.
     pub timed_out: bool,
 }
 
@@ -92,9 +127,6 @@ pub struct Planner {
     candidate: Plan,
     best: Plan,
     visits: VisitState,
-    /// The plan returned last and its step: one step on, it is a second
-    /// warm start (whether or not the fleet followed it).
-    kept: Option<(u32, Plan)>,
 }
 
 impl core::fmt::Debug for Planner {
@@ -118,7 +150,6 @@ impl Planner {
             candidate: Plan::empty(),
             best: Plan::empty(),
             visits: VisitState::new(1),
-            kept: None,
         }
     }
 
@@ -126,17 +157,15 @@ impl Planner {
         &self.config
     }
 
-    /// Plans the fleet's moves from `start` for the next `steps_left` steps
-    /// at most and writes the first joint move into `out` (one per boat).
-    /// `seed` is the mission's; the step is mixed in here. `out_of_time`
-    /// is asked now and then; once it says yes the search stops and the
-    /// warm start's moves are returned (`timed_out`).
+    /// Plans the fleet's moves from `start` for the next
+    /// `request.steps_left` steps at most and writes the first joint move
+    /// into `out` (one per boat). `out_of_time` is asked now and then; once
+    /// it says yes the search stops and the better warm start's moves are
+    /// returned (`timed_out`).
     pub fn plan(
         &mut self,
         start: &Start<'_>,
-        steps_left: u32,
-        mask: Option<FirstStepMask<'_>>,
-        seed: u64,
+        request: &PlanRequest<'_>,
         out_of_time: &mut dyn FnMut() -> bool,
         out: &mut [Move],
     ) -> PlanReport {
@@ -144,11 +173,16 @@ impl Planner {
         let horizon = self
             .config
             .horizon
-            .min(steps_left)
+            .min(request.steps_left)
             .min(MAX_HORIZON as u32)
             .max(1);
-        let len = horizon as usize;
+        let searched = horizon as usize;
+        let len = (searched + self.config.tail as usize)
+            .min(request.steps_left as usize)
+            .min(MAX_HORIZON)
+            .max(searched);
         let map = start.map;
+        let mask = request.mask;
 
         // The warm start: greedy, its first step masked, played forward.
         let mut warm = Plan::empty();
@@ -166,42 +200,50 @@ impl Planner {
             }
         }
         deconflict(map, &marks[..n], &scores[..n], &mut warm.moves[0][..n]);
-        let warm_start = play(start, &mut warm, Tail::Fleet { from: 1 }, &mut self.visits);
-        self.current = warm;
-        let mut now = warm_start;
-        // The last plan, one step on (each boat's moves from where it is).
-        if let Some((kt, kept)) = self.kept.take()
-            && kt.checked_add(1) == Some(start.t)
-            && kept.len >= 2
+        let mut warm_start = play_beyond(
+            start,
+            &mut warm,
+            Tail::Fleet { from: 1 },
+            searched,
+            &mut self.visits,
+        );
+        let mut which = WarmStart::Greedy;
+        // The offered first move, greedy after it (unless the mask forbids it).
+        if let Some(first) = request.first
+            && first.len() >= n
+            && !mask.is_some_and(|m| m.blocks(map, start, first[m.boat]))
         {
-            let mut shifted = Plan::empty();
-            shifted.len = len;
-            let have = (kept.len - 1).min(len);
-            shifted.moves[..have].copy_from_slice(&kept.moves[1..=have]);
-            let masked = mask.is_some_and(|m| m.blocks(map, start, shifted.moves[0][m.boat]));
-            if !masked {
-                let value = play(
-                    start,
-                    &mut shifted,
-                    Tail::Fleet { from: have },
-                    &mut self.visits,
-                );
-                if value > now {
-                    self.current = shifted;
-                    now = value;
-                }
+            let mut offered = Plan::empty();
+            offered.len = len;
+            offered.moves[0][..n].copy_from_slice(&first[..n]);
+            let value = play_beyond(
+                start,
+                &mut offered,
+                Tail::Fleet { from: 1 },
+                searched,
+                &mut self.visits,
+            );
+            if value > warm_start {
+                warm = offered;
+                warm_start = value;
+                which = WarmStart::Offered;
             }
         }
+        self.current = warm;
+        let mut now = warm_start;
         self.best = self.current;
         let mut best = now;
         let mut history = [now; LATE_ACCEPTANCE];
-        let mut rng = SplitMix64(seed ^ u64::from(start.t).wrapping_mul(0xD1B5_4A32_D192_ED03));
+        let mut rng = SplitMix64(
+            request.seed ^ u64::from(start.t).wrapping_mul(0xD1B5_4A32_D192_ED03),
+        );
         let live: heapless::Vec<usize, MAX_BOATS> =
             (0..n).filter(|&i| !start.boats[i].dead).collect();
 
         let mut report = PlanReport {
             objective: warm_start,
             warm_start,
+            warm: which,
             iterations: 0,
             horizon,
             timed_out: false,
@@ -217,7 +259,7 @@ impl Planner {
             }
             report.iterations = it + 1;
             let boat = live[rng.below(live.len())];
-            let k = rng.below(len).min(rng.below(len));
+            let k = rng.below(searched).min(rng.below(searched));
             self.candidate = self.current;
             let c = &mut self.candidate;
             let tail = match rng.below(4) {
@@ -234,7 +276,7 @@ impl Planner {
                     Tail::Fleet { from: k + 1 }
                 }
                 _ => {
-                    if k + 1 < len {
+                    if k + 1 < searched {
                         let (a, b) = (c.moves[k][boat], c.moves[k + 1][boat]);
                         c.moves[k][boat] = b;
                         c.moves[k + 1][boat] = a;
@@ -247,7 +289,7 @@ impl Planner {
             {
                 continue;
             }
-            let value = play(start, &mut self.candidate, tail, &mut self.visits);
+            let value = play_beyond(start, &mut self.candidate, tail, searched, &mut self.visits);
             let slot = it as usize % LATE_ACCEPTANCE;
             if value >= now || value >= history[slot] {
                 self.current = self.candidate;
@@ -261,7 +303,6 @@ impl Planner {
         }
         let chosen = if report.timed_out { warm } else { self.best };
         out[..n].copy_from_slice(&chosen.moves[0][..n]);
-        self.kept = Some((start.t, chosen));
         report.objective = if report.timed_out { warm_start } else { best };
         report
     }

@@ -61,6 +61,19 @@ pub struct Start<'a> {
 /// the 8 random moves each boat may execute instead. `visits` is scratch,
 /// overwritten.
 pub fn play(start: &Start<'_>, plan: &mut Plan, tail: Tail, visits: &mut VisitState) -> f32 {
+    play_beyond(start, plan, tail, plan.len, visits)
+}
+
+/// [`play`], the whole fleet playing greedy from step `greedy_from` on
+/// whatever the [`Tail`] (the plan's steps from there are the rollout's
+/// terminal value, not searched).
+pub fn play_beyond(
+    start: &Start<'_>,
+    plan: &mut Plan,
+    tail: Tail,
+    greedy_from: usize,
+    visits: &mut VisitState,
+) -> f32 {
     let n = start.boats.len().min(MAX_BOATS);
     let map = start.map;
     visits.clone_from(start.visits);
@@ -75,6 +88,10 @@ pub fn play(start: &Start<'_>, plan: &mut Plan, tail: Tail, visits: &mut VisitSt
     for k in 0..plan.len {
         let t = start.t.saturating_add(k as u32);
         match tail {
+            _ if k >= greedy_from => {
+                let marks = marks(&boats[..n]);
+                greedy_moves(map, visits, t, &marks[..n], &mut plan.moves[k][..n]);
+            }
             Tail::Fleet { from } if k >= from => {
                 let marks = marks(&boats[..n]);
                 greedy_moves(map, visits, t, &marks[..n], &mut plan.moves[k][..n]);
