@@ -387,7 +387,7 @@ pub fn run_processes(
                 planner: true,
                 iterations: Some(c.iterations),
                 horizon: Some(c.horizon),
-                tail: Some(c.tail),
+                discount: Some(c.discount),
                 wall_ms: None,
                 seed: Some(spec.seed),
             }),

@@ -244,21 +244,21 @@ impl SimPolicy for PlannerPolicy {
     }
 }
 
-/// `ITERATIONS`, then `:HORIZON` and `:TAIL` where off the defaults.
+/// `ITERATIONS`, then `:HORIZON` and `:DISCOUNT` where off the defaults.
 fn budget_name(config: &PlannerConfig) -> String {
     let d = PlannerConfig::default();
     let mut name = config.iterations.to_string();
-    if config.horizon != d.horizon || config.tail != d.tail {
+    if config.horizon != d.horizon || config.discount != d.discount {
         name += &format!(":{}", config.horizon);
     }
-    if config.tail != d.tail {
-        name += &format!(":{}", config.tail);
+    if config.discount != d.discount {
+        name += &format!(":{}", config.discount);
     }
     name
 }
 
-/// A planner budget `ITERATIONS[:HORIZON[:TAIL]]` (the rest at its
-/// defaults; HORIZON ≥ 1).
+/// A planner budget `ITERATIONS[:HORIZON[:DISCOUNT]]` (the rest at its
+/// defaults; HORIZON ≥ 1, DISCOUNT in (0, 1]).
 fn planner_config(budget: &str) -> Option<PlannerConfig> {
     let mut parts = budget.split(':');
     let mut config = PlannerConfig {
@@ -268,8 +268,8 @@ fn planner_config(budget: &str) -> Option<PlannerConfig> {
     if let Some(h) = parts.next() {
         config.horizon = h.parse().ok().filter(|&h| h >= 1)?;
     }
-    if let Some(t) = parts.next() {
-        config.tail = t.parse().ok()?;
+    if let Some(d) = parts.next() {
+        config.discount = d.parse().ok().filter(|&d: &f32| d > 0.0 && d <= 1.0)?;
     }
     parts.next().is_none().then_some(config)
 }
@@ -278,7 +278,8 @@ fn planner_config(budget: &str) -> Option<PlannerConfig> {
 /// ground-truth rollout planner, [`RolloutPolicy::DEFAULT_SAMPLES`]
 /// rollouts per move; `rollout:K` for K, at least one) or `planner` (the
 /// boat's fleet planner at its default budget; `planner:I` for I
-/// iterations, `planner:I:H` also looking H steps ahead).
+/// iterations, `planner:I:H` looking H steps ahead, `planner:I:H:D` step k
+/// weighted D^k).
 pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
     if let Some(budget) = name.strip_prefix("planner:") {
         return planner_config(budget).map(|c| Box::new(PlannerPolicy::new(c)) as Box<dyn SimPolicy>);
@@ -409,7 +410,7 @@ pub fn by_name(name: &str, env: &Env) -> Result<Box<dyn SimPolicy>, String> {
             None => None,
         }
         .ok_or_else(|| {
-            format!("--policy {name}: expected FILE.onnx+planner[:ITERATIONS[:HORIZON ≥ 1]]")
+            format!("--policy {name}: expected FILE.onnx+planner[:ITERATIONS[:HORIZON ≥ 1[:DISCOUNT in (0, 1]]]]")
         })?;
         return ModelPolicy::load(std::path::Path::new(model), env)
             .map(|m| Box::new(m.with_planner(config)) as Box<dyn SimPolicy>)
@@ -422,7 +423,7 @@ pub fn by_name(name: &str, env: &Env) -> Result<Box<dyn SimPolicy>, String> {
     }
     baseline(name).ok_or_else(|| {
         format!(
-            "unknown --policy {name:?}: expected lawnmower, greedy, random, rollout[:SAMPLES ≥ 1], planner[:ITERATIONS[:HORIZON]], a FILE.onnx or FILE.onnx+planner[:ITERATIONS[:HORIZON]]"
+            "unknown --policy {name:?}: expected lawnmower, greedy, random, rollout[:SAMPLES ≥ 1], planner[:ITERATIONS[:HORIZON[:DISCOUNT]]], a FILE.onnx or FILE.onnx+planner[:…]"
         )
     })
 }

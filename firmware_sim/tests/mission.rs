@@ -28,9 +28,11 @@ fn a_perfect_channel_reproduces_the_centralized_trajectory_step_for_step() {
         (3, model("ddql_n3_battery"), true),
         (4, PolicySpec::Baseline(FallbackKind::Greedy), false),
         (3, PolicySpec::Baseline(FallbackKind::LawnMower), true),
-        // The fleet planner on every boat (greedy is only its fallback).
+        // The fleet planner on every boat (greedy is only its fallback;
+        // with a model, the network's move is its second warm start).
         (3, PolicySpec::Baseline(FallbackKind::Greedy), false),
         (4, PolicySpec::Baseline(FallbackKind::Greedy), true),
+        (3, model("ddql_n3"), false),
     ];
     for (case, (agents, policy, batteries)) in cases.into_iter().enumerate() {
         for seed in [1u64, 7] {

@@ -355,8 +355,13 @@ fn the_planner_is_configured_by_pilot_and_its_bounds_are_named() {
     let on = format!("{GOOD}\n[pilot]\nplanner = true\niterations = 5000\nseed = 9\n");
     let p = parse(&on).unwrap().planner.unwrap();
     assert_eq!(p.config.iterations, 5000);
-    assert_eq!(p.config.horizon, 30);
+    // The defaults docs/deploy.md states.
+    assert_eq!(p.config.horizon, 16);
+    assert_eq!(p.config.discount, 0.9);
     assert_eq!(p.seed, 9);
+    let set = format!("{GOOD}\n[pilot]\nplanner = true\nhorizon = 8\ndiscount = 1.0\n");
+    let p = parse(&set).unwrap().planner.unwrap();
+    assert_eq!((p.config.horizon, p.config.discount), (8, 1.0));
     // The default cap: half the 810 000 ms from the deadline to the step's end.
     assert_eq!(p.wall_ms, 405_000);
     let off = format!("{GOOD}\n[pilot]\nplanner = false\niterations = 0\n");
@@ -369,7 +374,9 @@ fn the_planner_is_configured_by_pilot_and_its_bounds_are_named() {
         ),
         ("planner = true\nhorizon = 65", "pilot.horizon"),
         ("planner = true\nhorizon = 0", "pilot.horizon"),
-        ("planner = true\ntail = 65", "pilot.tail"),
+        ("planner = true\ndiscount = 0.0", "pilot.discount"),
+        ("planner = true\ndiscount = 1.5", "pilot.discount"),
+        ("planner = true\ndiscount = nan", "pilot.discount"),
         ("planner = true\nwall_ms = 810000", "pilot.wall_ms"),
         ("planner = true\nwall_ms = 0", "pilot.wall_ms"),
         ("planner = true\nbudget = 3", "budget"),

@@ -13,6 +13,7 @@ use onboard::core::baseline::greedy_moves;
 use onboard::core::capacity::{MAX_BOATS, MAX_CELLS};
 use onboard::core::planner::{
     FirstStepMask, Plan, PlanRequest, Planner, PlannerConfig, Start, Tail, WarmStart, play,
+    play_discounted,
 };
 use onboard::core::world::step::{Boat, marks};
 use onboard::core::world::{Map, VisitState};
@@ -78,6 +79,29 @@ fn the_objective_without_failures_is_the_travel_rewards() {
     // East twice from column 1: 0.5 then 0.9, both never visited.
     let r = objective(&map, &[boat(1, 1)], 0.0, &[&[Move::E], &[Move::E]]);
     assert!((r - 1.4).abs() < 1e-6, "{r}");
+}
+
+#[test]
+fn a_discount_weighs_the_k_th_step_by_its_k_th_power() {
+    let map = corridor([0.2, 0.5, 0.9, 0.4, 0.3]);
+    let visits = VisitState::new(30);
+    let boats = [boat(1, 1)];
+    let start = Start {
+        map: &map,
+        visits: &visits,
+        t: 0,
+        boats: &boats,
+        failure_probability: 0.0,
+    };
+    // East three times: 0.5 + 0.5 · 0.9 + 0.25 · 0.4 = 1.05.
+    let r = play_discounted(
+        &start,
+        &mut plan_of(&[&[Move::E], &[Move::E], &[Move::E]]),
+        Tail::None,
+        0.5,
+        &mut VisitState::new(1),
+    );
+    assert!((r - 1.05).abs() < 1e-6, "{r}");
 }
 
 #[test]
@@ -160,7 +184,7 @@ fn the_planner_goes_the_long_way_to_the_best_cell() {
     let mut planner = Planner::new(PlannerConfig {
         iterations: 200,
         horizon: 30,
-        tail: 0,
+        discount: 1.0,
         failure_probability: 0.0,
     });
     let (moves, report) = plan(&mut planner, &map, &visits, &boats, 2, None, false);
@@ -180,7 +204,7 @@ fn an_offered_first_move_that_scores_better_is_the_warm_start() {
     let mut planner = Planner::new(PlannerConfig {
         iterations: 0,
         horizon: 30,
-        tail: 0,
+        discount: 1.0,
         failure_probability: 0.0,
     });
     let (moves, r) = plan_offered(&mut planner, &map, &visits, &boats, 2, None, Some(&[Move::W]), false);
@@ -329,4 +353,11 @@ fn a_masked_boat_never_moves_into_an_avoided_cell() {
     let (moves, _) = plan(&mut planner, &map, &visits, &boats, 30, Some(mask), false);
     assert_eq!(moves[1], Move::Stay);
     assert!(moves.len() <= MAX_BOATS);
+}
+
+#[test]
+fn a_planner_fits_in_16_kib_with_its_plans_and_scratch() {
+    // No heap: everything the search touches is inside the value.
+    let size = core::mem::size_of::<Planner>();
+    assert!(size <= 16 * 1024, "{size} bytes");
 }

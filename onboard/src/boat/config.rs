@@ -84,13 +84,12 @@ pub struct PilotToml {
     /// Candidate plans per decision: what decides, the same on every boat.
     #[serde(default)]
     pub iterations: Option<u32>,
-    /// Steps searched (1..=64).
+    /// Steps looked ahead (1..=64).
     #[serde(default)]
     pub horizon: Option<u32>,
-    /// Steps after those played by the greedy rule as each plan's
-    /// terminal value (0..=64).
+    /// The weight of the k-th step ahead is discount^k, in (0, 1].
     #[serde(default)]
-    pub tail: Option<u32>,
+    pub discount: Option<f32>,
     /// The wall-clock cap of one decision, ms: past it the warm start
     /// decides under the careful rule.
     #[serde(default)]
@@ -548,10 +547,10 @@ fn planner_setup(p: &PilotToml, timing: &Timing, fleet_id: u8) -> Result<Planner
             "pilot.horizon: {horizon} is not in 1..={MAX_HORIZON} steps"
         ));
     }
-    let tail = p.tail.unwrap_or(d.tail);
-    if tail > MAX_HORIZON as u32 {
+    let discount = p.discount.unwrap_or(d.discount);
+    if !(discount > 0.0 && discount <= 1.0) {
         return Err(format!(
-            "pilot.tail: {tail} is not in 0..={MAX_HORIZON} steps"
+            "pilot.discount: {discount} is not in (0, 1]"
         ));
     }
     // The decision is taken at the deadline and must be commanded before
@@ -568,7 +567,7 @@ fn planner_setup(p: &PilotToml, timing: &Timing, fleet_id: u8) -> Result<Planner
         config: PlannerConfig {
             iterations,
             horizon,
-            tail,
+            discount,
             ..d
         },
         wall_ms,

@@ -1,7 +1,7 @@
 //! The fleet planner: a search over the fleet's joint paths for the next
-//! steps (the horizon), played with the core's step rules and followed by
-//! the greedy rule for a further `tail` of steps as each plan's terminal
-//! value, whose objective counts the expected cost of random move failures.
+//! steps (the horizon), played with the core's step rules, whose objective
+//! counts the expected cost of random move failures (and may discount the
+//! far steps).
 //! Every boat with the same view computes the same plan: the search is
 //! seeded from the mission and the step only, and the iteration budget —
 //! identical on every boat — decides when it ends.
@@ -13,17 +13,17 @@
 //! (Burke & Bykov) over joint plans. Nothing but the view, the mission's
 //! seed and the step goes in: no plan is carried from step to step, since
 //! two boats whose views differed once would then plan apart on equal
-//! views. Each iteration changes one boat's move at one searched step and
+//! views. Each iteration changes one boat's move at one step and
 //! either keeps the rest of the plan, lets that boat or the whole fleet
 //! re-plan greedily after it, or swaps two of its consecutive moves. The
 //! best plan found is returned: never worse than the warm start on the
 //! objective.
 //!
-//! No heap: a [`Planner`] holds its plans and scratch (about 14 KiB).
+//! No heap: a [`Planner`] holds its plans and scratch (under 16 KiB).
 
 mod rollout;
 
-pub use rollout::{MAX_HORIZON, Plan, Start, Tail, play, play_beyond};
+pub use rollout::{MAX_HORIZON, Plan, Start, Tail, play, play_discounted};
 
 use protocol::Move;
 
@@ -38,11 +38,11 @@ pub struct PlannerConfig {
     /// Candidate plans evaluated per decision: what decides, identical on
     /// every boat.
     pub iterations: u32,
-    /// Steps searched (capped by the mission's end and [`MAX_HORIZON`]).
+    /// Steps looked ahead (capped by the mission's end and [`MAX_HORIZON`]).
     pub horizon: u32,
-    /// Steps after those played by the greedy rule as every plan's
-    /// terminal value (capped by the mission's end and [`MAX_HORIZON`]).
-    pub tail: u32,
+    /// The weight of step `k` ahead is `discount`^k (in (0, 1]; 1: every
+    /// step counts fully).
+    pub discount: f32,
     /// The chance that a commanded move fails into a random one (the
     /// environment's p).
     pub failure_probability: f32,
@@ -52,8 +52,8 @@ impl Default for PlannerConfig {
     fn default() -> Self {
         PlannerConfig {
             iterations: 3000,
-            horizon: 30,
-            tail: 0,
+            horizon: 16,
+            discount: 0.9,
             failure_probability: 0.05,
         }
     }
@@ -176,11 +176,8 @@ impl Planner {
             .min(request.steps_left)
             .min(MAX_HORIZON as u32)
             .max(1);
-        let searched = horizon as usize;
-        let len = (searched + self.config.tail as usize)
-            .min(request.steps_left as usize)
-            .min(MAX_HORIZON)
-            .max(searched);
+        let len = horizon as usize;
+        let discount = self.config.discount;
         let map = start.map;
         let mask = request.mask;
 
@@ -200,11 +197,11 @@ impl Planner {
             }
         }
         deconflict(map, &marks[..n], &scores[..n], &mut warm.moves[0][..n]);
-        let mut warm_start = play_beyond(
+        let mut warm_start = play_discounted(
             start,
             &mut warm,
             Tail::Fleet { from: 1 },
-            searched,
+            discount,
             &mut self.visits,
         );
         let mut which = WarmStart::Greedy;
@@ -216,11 +213,11 @@ impl Planner {
             let mut offered = Plan::empty();
             offered.len = len;
             offered.moves[0][..n].copy_from_slice(&first[..n]);
-            let value = play_beyond(
+            let value = play_discounted(
                 start,
                 &mut offered,
                 Tail::Fleet { from: 1 },
-                searched,
+                discount,
                 &mut self.visits,
             );
             if value > warm_start {
@@ -259,7 +256,7 @@ impl Planner {
             }
             report.iterations = it + 1;
             let boat = live[rng.below(live.len())];
-            let k = rng.below(searched).min(rng.below(searched));
+            let k = rng.below(len).min(rng.below(len));
             self.candidate = self.current;
             let c = &mut self.candidate;
             let tail = match rng.below(4) {
@@ -276,7 +273,7 @@ impl Planner {
                     Tail::Fleet { from: k + 1 }
                 }
                 _ => {
-                    if k + 1 < searched {
+                    if k + 1 < len {
                         let (a, b) = (c.moves[k][boat], c.moves[k + 1][boat]);
                         c.moves[k][boat] = b;
                         c.moves[k + 1][boat] = a;
@@ -289,7 +286,7 @@ impl Planner {
             {
                 continue;
             }
-            let value = play_beyond(start, &mut self.candidate, tail, searched, &mut self.visits);
+            let value = play_discounted(start, &mut self.candidate, tail, discount, &mut self.visits);
             let slot = it as usize % LATE_ACCEPTANCE;
             if value >= now || value >= history[slot] {
                 self.current = self.candidate;

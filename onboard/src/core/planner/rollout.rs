@@ -61,17 +61,17 @@ pub struct Start<'a> {
 /// the 8 random moves each boat may execute instead. `visits` is scratch,
 /// overwritten.
 pub fn play(start: &Start<'_>, plan: &mut Plan, tail: Tail, visits: &mut VisitState) -> f32 {
-    play_beyond(start, plan, tail, plan.len, visits)
+    play_discounted(start, plan, tail, 1.0, visits)
 }
 
-/// [`play`], the whole fleet playing greedy from step `greedy_from` on
-/// whatever the [`Tail`] (the plan's steps from there are the rollout's
-/// terminal value, not searched).
-pub fn play_beyond(
+/// [`play`], step `k`'s reward weighted by `discount`^k: the far steps of
+/// a plan, which the fleet's random moves make less likely to happen as
+/// planned, count less.
+pub fn play_discounted(
     start: &Start<'_>,
     plan: &mut Plan,
     tail: Tail,
-    greedy_from: usize,
+    discount: f32,
     visits: &mut VisitState,
 ) -> f32 {
     let n = start.boats.len().min(MAX_BOATS);
@@ -85,13 +85,10 @@ pub fn play_beyond(
     boats[..n].copy_from_slice(&start.boats[..n]);
     let p = start.failure_probability;
     let mut total = 0.0f32;
+    let mut weight = 1.0f32;
     for k in 0..plan.len {
         let t = start.t.saturating_add(k as u32);
         match tail {
-            _ if k >= greedy_from => {
-                let marks = marks(&boats[..n]);
-                greedy_moves(map, visits, t, &marks[..n], &mut plan.moves[k][..n]);
-            }
             Tail::Fleet { from } if k >= from => {
                 let marks = marks(&boats[..n]);
                 greedy_moves(map, visits, t, &marks[..n], &mut plan.moves[k][..n]);
@@ -110,7 +107,7 @@ pub fn play_beyond(
             }
             let planned = out.rewards[i];
             if p <= 0.0 {
-                total += planned;
+                total += weight * planned;
                 continue;
             }
             let mut failed = 0.0f32;
@@ -121,8 +118,9 @@ pub fn play_beyond(
                     random_move_reward(map, visits, t, &before[..n], &boats[..n], i, m)
                 };
             }
-            total += (1.0 - p) * planned + p * failed / 8.0;
+            total += weight * ((1.0 - p) * planned + p * failed / 8.0);
         }
+        weight *= discount;
     }
     total
 }
