@@ -282,7 +282,8 @@ fn planner_config(budget: &str) -> Option<PlannerConfig> {
 /// weighted D^k).
 pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
     if let Some(budget) = name.strip_prefix("planner:") {
-        return planner_config(budget).map(|c| Box::new(PlannerPolicy::new(c)) as Box<dyn SimPolicy>);
+        return planner_config(budget)
+            .map(|c| Box::new(PlannerPolicy::new(c)) as Box<dyn SimPolicy>);
     }
     if let Some(k) = name.strip_prefix("rollout:") {
         return match k.parse::<u64>() {

@@ -139,7 +139,16 @@ fn plan(
     mask: Option<FirstStepMask<'_>>,
     out_of_time: bool,
 ) -> (Vec<Move>, onboard::core::planner::PlanReport) {
-    plan_offered(planner, map, visits, boats, steps_left, mask, None, out_of_time)
+    plan_offered(
+        planner,
+        map,
+        visits,
+        boats,
+        steps_left,
+        mask,
+        None,
+        out_of_time,
+    )
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -207,12 +216,30 @@ fn an_offered_first_move_that_scores_better_is_the_warm_start() {
         discount: 1.0,
         failure_probability: 0.0,
     });
-    let (moves, r) = plan_offered(&mut planner, &map, &visits, &boats, 2, None, Some(&[Move::W]), false);
+    let (moves, r) = plan_offered(
+        &mut planner,
+        &map,
+        &visits,
+        &boats,
+        2,
+        None,
+        Some(&[Move::W]),
+        false,
+    );
     assert_eq!(moves, [Move::W]);
     assert_eq!(r.warm, WarmStart::Offered);
     assert!((r.warm_start - 1.1).abs() < 1e-6, "{r:?}");
     // Offered a worse move (stay: 0 then 0.3), greedy's stays the warm start.
-    let (moves, r) = plan_offered(&mut planner, &map, &visits, &boats, 2, None, Some(&[Move::Stay]), false);
+    let (moves, r) = plan_offered(
+        &mut planner,
+        &map,
+        &visits,
+        &boats,
+        2,
+        None,
+        Some(&[Move::Stay]),
+        false,
+    );
     assert_eq!(moves, [Move::E]);
     assert_eq!(r.warm, WarmStart::Greedy);
     assert!((r.warm_start - 0.6).abs() < 1e-6, "{r:?}");
@@ -223,7 +250,16 @@ fn an_offered_first_move_that_scores_better_is_the_warm_start() {
         boat: 0,
         cells: &cells,
     };
-    let (moves, r) = plan_offered(&mut planner, &map, &visits, &boats, 2, Some(mask), Some(&[Move::W]), false);
+    let (moves, r) = plan_offered(
+        &mut planner,
+        &map,
+        &visits,
+        &boats,
+        2,
+        Some(mask),
+        Some(&[Move::W]),
+        false,
+    );
     assert_eq!(moves, [Move::E]);
     assert_eq!(r.warm, WarmStart::Greedy);
 }
@@ -262,7 +298,10 @@ fn nothing_of_the_last_step_is_carried_into_the_next_plan() {
     for (b, &m) in moved.iter_mut().zip(&first) {
         b.cell = map.target(b.cell, m).unwrap_or(b.cell);
     }
-    assert_eq!(at(&mut used, 1, &moved), at(&mut Planner::new(config), 1, &moved));
+    assert_eq!(
+        at(&mut used, 1, &moved),
+        at(&mut Planner::new(config), 1, &moved)
+    );
 }
 
 /// Four boats on the 14×10 lake, part of it visited.

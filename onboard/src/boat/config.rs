@@ -549,9 +549,7 @@ fn planner_setup(p: &PilotToml, timing: &Timing, fleet_id: u8) -> Result<Planner
     }
     let discount = p.discount.unwrap_or(d.discount);
     if !(discount > 0.0 && discount <= 1.0) {
-        return Err(format!(
-            "pilot.discount: {discount} is not in (0, 1]"
-        ));
+        return Err(format!("pilot.discount: {discount} is not in (0, 1]"));
     }
     // The decision is taken at the deadline and must be commanded before
     // the step ends.

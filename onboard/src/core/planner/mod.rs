@@ -231,9 +231,8 @@ impl Planner {
         self.best = self.current;
         let mut best = now;
         let mut history = [now; LATE_ACCEPTANCE];
-        let mut rng = SplitMix64(
-            request.seed ^ u64::from(start.t).wrapping_mul(0xD1B5_4A32_D192_ED03),
-        );
+        let mut rng =
+            SplitMix64(request.seed ^ u64::from(start.t).wrapping_mul(0xD1B5_4A32_D192_ED03));
         let live: heapless::Vec<usize, MAX_BOATS> =
             (0..n).filter(|&i| !start.boats[i].dead).collect();
 
@@ -286,7 +285,8 @@ impl Planner {
             {
                 continue;
             }
-            let value = play_discounted(start, &mut self.candidate, tail, discount, &mut self.visits);
+            let value =
+                play_discounted(start, &mut self.candidate, tail, discount, &mut self.visits);
             let slot = it as usize % LATE_ACCEPTANCE;
             if value >= now || value >= history[slot] {
                 self.current = self.candidate;
