@@ -205,8 +205,8 @@ fn the_planner_goes_the_long_way_to_the_best_cell() {
 
 #[test]
 fn an_offered_first_move_that_scores_better_is_the_warm_start() {
-    // The corridor above with no search at all: greedy's E scores 0.6,
-    // the offered W (then greedy: W again... the west end) 0.1 + 1.0.
+    // The corridor above with no search at all: greedy's E then E scores
+    // 0.6; the offered W, then greedy's W to the west end, 0.1 + 1.0.
     let map = corridor([1.0, 0.1, 0.0, 0.3, 0.3]);
     let visits = VisitState::new(30);
     let boats = [boat(1, 3)];
@@ -216,30 +216,24 @@ fn an_offered_first_move_that_scores_better_is_the_warm_start() {
         discount: 1.0,
         failure_probability: 0.0,
     });
-    let (moves, r) = plan_offered(
-        &mut planner,
-        &map,
-        &visits,
-        &boats,
-        2,
-        None,
-        Some(&[Move::W]),
-        false,
-    );
+    let mut offer = |first: Move, mask: Option<FirstStepMask<'_>>| {
+        plan_offered(
+            &mut planner,
+            &map,
+            &visits,
+            &boats,
+            2,
+            mask,
+            Some(&[first]),
+            false,
+        )
+    };
+    let (moves, r) = offer(Move::W, None);
     assert_eq!(moves, [Move::W]);
     assert_eq!(r.warm, WarmStart::Offered);
     assert!((r.warm_start - 1.1).abs() < 1e-6, "{r:?}");
     // Offered a worse move (stay: 0 then 0.3), greedy's stays the warm start.
-    let (moves, r) = plan_offered(
-        &mut planner,
-        &map,
-        &visits,
-        &boats,
-        2,
-        None,
-        Some(&[Move::Stay]),
-        false,
-    );
+    let (moves, r) = offer(Move::Stay, None);
     assert_eq!(moves, [Move::E]);
     assert_eq!(r.warm, WarmStart::Greedy);
     assert!((r.warm_start - 0.6).abs() < 1e-6, "{r:?}");
@@ -250,16 +244,7 @@ fn an_offered_first_move_that_scores_better_is_the_warm_start() {
         boat: 0,
         cells: &cells,
     };
-    let (moves, r) = plan_offered(
-        &mut planner,
-        &map,
-        &visits,
-        &boats,
-        2,
-        Some(mask),
-        Some(&[Move::W]),
-        false,
-    );
+    let (moves, r) = offer(Move::W, Some(mask));
     assert_eq!(moves, [Move::E]);
     assert_eq!(r.warm, WarmStart::Greedy);
 }
