@@ -5,6 +5,7 @@
 #   scripts/test.sh            everything
 #   FUZZ_SECONDS=600 scripts/test.sh    a longer fuzz pass of the frame decoder (default 60 s)
 #   ONBOARD_FUZZ_SECONDS=60 scripts/test.sh   of each of the boat's other parsers (default 15 s)
+#   LAKEPATROL_ARDUROVER=/path/to/ardurover scripts/test.sh   also fly the real ArduPilot Rover (SITL)
 #
 # Reuses $CARGO_TARGET_DIR and $LAKEPATROL_VENV if set (CI keeps both
 # outside the clone); everything is (re)installed into them each run.
@@ -82,9 +83,12 @@ step "no_std builds (thumbv7em-none-eabihf, no allocator)"
 cargo build --locked -p protocol --target thumbv7em-none-eabihf
 cargo build --locked -p onboard --no-default-features --target thumbv7em-none-eabihf
 
-step "interop: onboard run against pymavlink as ArduPilot"
+# With $LAKEPATROL_ARDUROVER (an ArduPilot Rover SITL binary, its rover.parm
+# beside it) the same loop also flies the real firmware; without, those
+# tests are skipped and listed as such (-rs).
+step "interop: onboard run against pymavlink as ArduPilot, and the real firmware (${LAKEPATROL_ARDUROVER:-not set: skipped})"
 LAKEPATROL_ONBOARD="${CARGO_TARGET_DIR:-$PWD/target}/debug/onboard" \
-    "$venv/bin/python" -m pytest -q tests/interop
+    "$venv/bin/python" -m pytest -q -rs tests/interop
 
 step "trainer: binding, tests"
 (cd trainer_export && VIRTUAL_ENV="$venv" PATH="$venv/bin:$PATH" maturin develop --release --locked -q)

@@ -1,14 +1,17 @@
 //! The simulator standing in for each boat's autopilot over MAVLink 2 on
 //! loopback UDP (`mission --autopilot mavlink`): it sends what ArduPilot
-//! sends (HEARTBEAT in GUIDED, GLOBAL_POSITION_INT, BATTERY_STATUS,
-//! SYS_STATUS) from the ground truth before each of the boat's polls, and
-//! takes the boat's SET_POSITION_TARGET_GLOBAL_INT as its command.
+//! sends (HEARTBEAT in GUIDED, GPS_RAW_INT, GLOBAL_POSITION_INT,
+//! BATTERY_STATUS, SYS_STATUS, and the target it steers to as
+//! POSITION_TARGET_GLOBAL_INT) from the ground truth before each of the
+//! boat's polls, and takes the boat's SET_POSITION_TARGET_GLOBAL_INT as
+//! its command.
 
 use std::net::{SocketAddr, UdpSocket};
 
 use mavlink::dialects::ardupilotmega::{
-    BATTERY_STATUS_DATA, GLOBAL_POSITION_INT_DATA, HEARTBEAT_DATA, MavAutopilot, MavFrame,
-    MavMessage, MavModeFlag, MavState, MavType, SYS_STATUS_DATA,
+    BATTERY_STATUS_DATA, GLOBAL_POSITION_INT_DATA, GPS_RAW_INT_DATA, GpsFixType, HEARTBEAT_DATA,
+    MavAutopilot, MavFrame, MavMessage, MavModeFlag, MavState, MavType,
+    POSITION_TARGET_GLOBAL_INT_DATA, SYS_STATUS_DATA,
 };
 use mavlink::{MavHeader, MavlinkReader, MavlinkVersion};
 use onboard::boat::autopilot::{ROVER_GUIDED, degrees_e7};
@@ -32,6 +35,8 @@ pub struct SimAutopilot {
     peer: Option<SocketAddr>,
     frame: GeoFrame,
     sequence: u8,
+    /// The boat's last accepted target (degE7), echoed as ArduPilot does.
+    target: Option<(i32, i32)>,
     /// Datagrams that were not MAVLink 2 from the boat.
     pub malformed: u32,
 }
@@ -58,6 +63,7 @@ impl SimAutopilot {
             peer: None,
             frame,
             sequence: 0,
+            target: None,
             malformed: 0,
         })
     }
@@ -91,6 +97,7 @@ impl SimAutopilot {
                                 && t.target_component == AUTOPILOT.1 =>
                         {
                             out.waypoint = Some(c);
+                            self.target = Some((t.lat_int, t.lon_int));
                         }
                         _ => out.rejected += 1,
                     }
@@ -118,7 +125,17 @@ impl SimAutopilot {
             return Ok(());
         }
         let (lat, lon) = self.frame.centre(cell);
-        for message in autopilot_report(ROVER_GUIDED, lat, lon, charge, step_ms) {
+        let mut messages = autopilot_report(ROVER_GUIDED, lat, lon, charge, step_ms);
+        if let Some((lat_int, lon_int)) = self.target {
+            messages.push(MavMessage::POSITION_TARGET_GLOBAL_INT(
+                POSITION_TARGET_GLOBAL_INT_DATA {
+                    lat_int,
+                    lon_int,
+                    ..Default::default()
+                },
+            ));
+        }
+        for message in messages {
             let header = MavHeader {
                 system_id: AUTOPILOT.0,
                 component_id: AUTOPILOT.1,
@@ -136,8 +153,9 @@ impl SimAutopilot {
     }
 }
 
-/// The messages an autopilot sends about itself (what this stand-in sends): HEARTBEAT, GLOBAL_POSITION_INT and
-/// BATTERY_STATUS.
+/// The messages an autopilot sends about itself (what this stand-in
+/// sends): HEARTBEAT (GUIDED, armed), GPS_RAW_INT (a 3D fix),
+/// GLOBAL_POSITION_INT, and BATTERY_STATUS with SYS_STATUS.
 pub fn autopilot_report(
     mode: u32,
     lat: f64,
@@ -154,6 +172,13 @@ pub fn autopilot_report(
                 | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
             system_status: MavState::MAV_STATE_ACTIVE,
             mavlink_version: 3,
+        }),
+        MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
+            fix_type: GpsFixType::GPS_FIX_TYPE_3D_FIX,
+            lat: degrees_e7(lat),
+            lon: degrees_e7(lon),
+            satellites_visible: 10,
+            ..Default::default()
         }),
         MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
             lat: degrees_e7(lat),

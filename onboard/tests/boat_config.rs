@@ -263,6 +263,23 @@ fn a_real_boat_config_loads_with_its_radio_and_autopilot() {
     let ap = c.autopilot.unwrap().settings;
     assert_eq!(ap.guided_mode, onboard::boat::autopilot::ROVER_GUIDED);
     assert_eq!(ap.step_ms, 900_000);
+    assert_eq!(ap.charge, onboard::boat::autopilot::ChargeSource::Autopilot);
+    // The pack voltage instead, and the echo check turned off.
+    let text = REAL.replacen(
+        "endpoint = \"udpin:127.0.0.1:0\"",
+        "endpoint = \"udpin:127.0.0.1:0\"\nbattery_cells = 4\ncell_empty_v = 3.3\ncell_full_v = 4.15\nconfirm_within_ms = 0",
+        1,
+    );
+    let ap = parse(&text).unwrap().autopilot.unwrap().settings;
+    assert_eq!(
+        ap.charge,
+        onboard::boat::autopilot::ChargeSource::Voltage {
+            cells: 4,
+            empty_mv: 3_300,
+            full_mv: 4_150
+        }
+    );
+    assert_eq!(ap.confirm_within_ms, 0);
 }
 
 #[test]
@@ -293,6 +310,31 @@ fn broken_radio_autopilot_and_geo_keys_are_named() {
             "origin = [-25.25, -57.39]",
             "origin = [-95.0, -57.39]",
             "geo",
+        ),
+        (
+            "endpoint = \"udpin:127.0.0.1:0\"",
+            "endpoint = \"udpin:127.0.0.1:0\"\ncell_empty_v = 3.3",
+            "autopilot.battery_cells",
+        ),
+        (
+            "endpoint = \"udpin:127.0.0.1:0\"",
+            "endpoint = \"udpin:127.0.0.1:0\"\nbattery_cells = 0\ncell_empty_v = 3.3\ncell_full_v = 4.1",
+            "autopilot.battery_cells",
+        ),
+        (
+            "endpoint = \"udpin:127.0.0.1:0\"",
+            "endpoint = \"udpin:127.0.0.1:0\"\nbattery_cells = 4\ncell_full_v = 4.1",
+            "autopilot.cell_empty_v",
+        ),
+        (
+            "endpoint = \"udpin:127.0.0.1:0\"",
+            "endpoint = \"udpin:127.0.0.1:0\"\nbattery_cells = 4\ncell_empty_v = 4.1\ncell_full_v = 3.3",
+            "autopilot.cell_full_v",
+        ),
+        (
+            "endpoint = \"udpin:127.0.0.1:0\"",
+            "endpoint = \"udpin:127.0.0.1:0\"\nbattery_cells = 4\ncell_empty_v = 3.3\ncell_full_v = nan",
+            "autopilot.cell_full_v",
         ),
         ("busy_line = 20", "busy_lines = 20", "busy_lines"),
         ("t0_ms = 1796000000000", "t0_ms = 0", "timing.t0_ms"),

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use common::ardupilot;
 use mavlink::MavConnection;
 use mavlink::dialects::ardupilotmega::MavMessage;
-use onboard::boat::autopilot::ROVER_GUIDED;
+use onboard::boat::autopilot::{ROVER_GUIDED, degrees_e7};
 use onboard::boat::map_file;
 use onboard::core::world::geo::GeoFrame;
 use onboard::protocol::{
@@ -150,6 +150,17 @@ origin = [{}, {}]
             for m in ardupilot(ROVER_GUIDED, lat, lon, None) {
                 ap.send(&header, &m).unwrap();
             }
+            // What it steers to, as ArduPilot reports it.
+            if targets > 0 {
+                let echo = MavMessage::POSITION_TARGET_GLOBAL_INT(
+                    mavlink::dialects::ardupilotmega::POSITION_TARGET_GLOBAL_INT_DATA {
+                        lat_int: degrees_e7(lat),
+                        lon_int: degrees_e7(lon),
+                        ..Default::default()
+                    },
+                );
+                ap.send(&header, &echo).unwrap();
+            }
         }
         let now = SystemTime::now()
             .duration_since(UNIX_EPOCH)
@@ -193,7 +204,10 @@ origin = [{}, {}]
     assert!(targets >= 2, "{targets} targets: {text}");
     let last = frame_geo.cell_at(lat, lon).unwrap();
     assert!(
-        text.contains(&format!("last waypoint (Some({last:?}))")),
+        text.contains(&format!(
+            "last waypoint sent, cell ({}, {}) (it confirmed it)",
+            last.row, last.col
+        )),
         "{last:?}: {text}"
     );
     assert!(

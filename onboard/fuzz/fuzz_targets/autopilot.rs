@@ -13,7 +13,7 @@ use onboard::boat::autopilot::{AutopilotSettings, AutopilotState};
 use onboard::core::world::geo::GeoFrame;
 
 /// The message ids the boat reads, and one it does not.
-const IDS: [u32; 6] = [0, 1, 33, 147, 24, 30];
+const IDS: [u32; 7] = [0, 1, 33, 147, 24, 87, 30];
 
 fuzz_target!(|data: &[u8]| {
     let [messages, stream] = onboard_fuzz::parts::<2>(data);

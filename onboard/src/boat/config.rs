@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use protocol::{Cell, FleetKey};
 use serde::{Deserialize, Serialize};
 
-use crate::boat::autopilot::AutopilotSettings;
+use crate::boat::autopilot::{AutopilotSettings, ChargeSource};
 use crate::boat::toml_input::{exactly_two, named, pairs};
 use crate::core::agent::Timing;
 use crate::core::capacity::MAX_BOATS;
@@ -246,6 +246,53 @@ pub struct AutopilotToml {
     pub border_band_m: Option<f64>,
     #[serde(default)]
     pub full_battery_steps: Option<u32>,
+    #[serde(default)]
+    pub confirm_within_ms: Option<u64>,
+    /// The charge from the pack voltage instead of the autopilot's
+    /// percentage: cells in series, and a cell's voltage at 0 % and 100 %.
+    #[serde(default)]
+    pub battery_cells: Option<u8>,
+    #[serde(default)]
+    pub cell_empty_v: Option<f64>,
+    #[serde(default)]
+    pub cell_full_v: Option<f64>,
+}
+
+/// `[autopilot]`'s battery keys: the pack voltage when `battery_cells` is
+/// given (with both cell voltages), else the autopilot's percentage.
+fn charge_source(a: &AutopilotToml) -> Result<ChargeSource, String> {
+    let Some(cells) = a.battery_cells else {
+        if a.cell_empty_v.is_some() || a.cell_full_v.is_some() {
+            return Err("autopilot.battery_cells: cell_empty_v and cell_full_v need the number of cells in series".into());
+        }
+        return Ok(ChargeSource::Autopilot);
+    };
+    if !(1..=14).contains(&cells) {
+        return Err(format!(
+            "autopilot.battery_cells: {cells} is not 1 to 14 cells in series"
+        ));
+    }
+    let volts = |key: &str, v: Option<f64>| -> Result<u16, String> {
+        let v = v.ok_or_else(|| {
+            format!("autopilot.{key}: missing (a cell's voltage, with battery_cells)")
+        })?;
+        if !(v.is_finite() && v > 0.0 && v <= 5.0) {
+            return Err(format!(
+                "autopilot.{key}: {v} is not a cell voltage (0 to 5 V)"
+            ));
+        }
+        Ok((v * 1000.0).round() as u16)
+    };
+    let empty_mv = volts("cell_empty_v", a.cell_empty_v)?;
+    let full_mv = volts("cell_full_v", a.cell_full_v)?;
+    if empty_mv >= full_mv {
+        return Err("autopilot.cell_full_v: must be above cell_empty_v".into());
+    }
+    Ok(ChargeSource::Voltage {
+        cells,
+        empty_mv,
+        full_mv,
+    })
 }
 
 /// `[geo]`: the latitude/longitude of the north-west corner of cell (0, 0)
@@ -395,7 +442,7 @@ pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
     }
     let autopilot = raw.autopilot.as_ref().map(|a| {
         let d = AutopilotSettings::default();
-        AutopilotLink {
+        Ok::<_, String>(AutopilotLink {
             endpoint: a.endpoint.clone(),
             settings: AutopilotSettings {
                 system_id: a.system_id.unwrap_or(d.system_id),
@@ -405,10 +452,13 @@ pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
                 border_band_m: a.border_band_m.unwrap_or(d.border_band_m),
                 full_battery_steps: a.full_battery_steps.unwrap_or(d.full_battery_steps),
                 step_ms: timing.step_ms,
+                confirm_within_ms: a.confirm_within_ms.unwrap_or(d.confirm_within_ms),
+                charge: charge_source(a)?,
                 ..d
             },
-        }
+        })
     });
+    let autopilot = autopilot.transpose()?;
     if let Some(AutopilotLink { settings: a, .. }) = &autopilot {
         if a.lost_after_ms == 0 {
             return Err("autopilot.lost_after_ms: must be above 0".into());

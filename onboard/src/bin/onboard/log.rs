@@ -1,23 +1,41 @@
 //! What `onboard run` logs: the agent's and the autopilot's events, one
 //! line each on stderr (journald on a boat), also returned for the
-//! simulator's hub.
+//! simulator's hub; those that change the patrol also go to the operator
+//! as STATUSTEXT through the autopilot.
 
 use onboard::boat::autopilot::MavlinkVessel;
+use onboard::boat::autopilot::operator::{agent_notice, autopilot_notice};
 
 use super::BoatAgent;
 
-/// The autopilot's events, then the agent's.
-pub fn log_events(id: u8, agent: &mut BoatAgent, vessel: &mut MavlinkVessel) -> Vec<String> {
+/// The autopilot's events, then the agent's, at `now_ms`.
+pub fn log_events(
+    id: u8,
+    now_ms: u64,
+    agent: &mut BoatAgent,
+    vessel: &mut MavlinkVessel,
+) -> Vec<String> {
     let mut out = Vec::new();
     while let Some(e) = vessel.pop_event() {
         eprintln!("onboard: boat {id}: {e}");
+        if let Some((severity, text)) = autopilot_notice(id, &e) {
+            vessel.state.say(now_ms, severity, &text);
+        }
         out.push(e.to_string());
     }
-    out.extend(agent_events(id, agent));
+    while let Some(e) = agent.pop_event() {
+        eprintln!("onboard: boat {id}: {e:?}");
+        if let Some((severity, text)) = agent_notice(id, &e) {
+            vessel.state.say(now_ms, severity, &text);
+        }
+        out.push(format!("{e:?}"));
+    }
     out
 }
 
-/// The agent's events, logged and returned in their Debug form.
+/// The agent's events, logged and returned in their Debug form (a boat
+/// without an autopilot link: the simulator's hub).
+#[cfg(feature = "sim-hub")]
 pub fn agent_events(id: u8, agent: &mut BoatAgent) -> Vec<String> {
     let mut out = Vec::new();
     while let Some(e) = agent.pop_event() {

@@ -8,12 +8,16 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
+use mavlink::dialects::ardupilotmega::MavSeverity;
+use onboard::boat::autopilot::operator::{DecisionSource, StepValues};
 use onboard::boat::autopilot::{AutopilotState, MavlinkVessel};
 use onboard::boat::config::{self as boat_config, BoatConfig, LinkToml};
 use onboard::boat::epoch;
 use onboard::boat::map_file;
 use onboard::boat::model::Expectations;
+use onboard::core::agent::Stats;
 use onboard::core::agent::{Agent, AgentConfig};
+use onboard::core::fleet::PeerStatus;
 use onboard::core::pilot::Pilot;
 use onboard::core::ports::Radio;
 use onboard::core::world::Map;
@@ -53,7 +57,7 @@ pub fn run(config: &Path) -> Result<(), String> {
     let map: Arc<Map> = Arc::from(file.map);
     // The autopilot first: a wrong endpoint or a map not on Earth is a
     // configuration error, before the model is even loaded.
-    let autopilot = match &cfg.autopilot {
+    let mut autopilot = match &cfg.autopilot {
         None => None,
         Some(link) => {
             let frame = geo.ok_or(
@@ -80,6 +84,10 @@ pub fn run(config: &Path) -> Result<(), String> {
                     "onboard: boat {id}: MODEL REFUSED, patrolling on the {} fallback: {e}",
                     cfg.fallback.name()
                 );
+                if let Some(v) = autopilot.as_mut() {
+                    let text = format!("LP{id} MODEL REFUSED: {} fallback", cfg.fallback.name());
+                    v.state.say(0, MavSeverity::MAV_SEVERITY_ERROR, &text);
+                }
             }
             (pilot, onboard::boat::model::short_fingerprint(path))
         }
@@ -171,6 +179,20 @@ fn wall_ms() -> u64 {
         .map_or(0, |d| d.as_millis() as u64)
 }
 
+/// Who decided between two readings of the agent's counters.
+fn decision_source(before: &Stats, after: &Stats) -> DecisionSource {
+    let grew = |f: fn(&Stats) -> u32| f(after) != f(before);
+    if grew(|s| s.planner_decisions) {
+        DecisionSource::Planner
+    } else if grew(|s| s.network_decisions) {
+        DecisionSource::Network
+    } else if grew(|s| s.fallback_decisions) {
+        DecisionSource::Fallback
+    } else {
+        DecisionSource::None
+    }
+}
+
 /// How often the real-time loop looks at the radio and the autopilot.
 const TICK: Duration = Duration::from_millis(20);
 
@@ -231,7 +253,7 @@ fn run_realtime(
         // searching `wall_ms` after it began.
         let cap = now.saturating_add(cfg.planner.map_or(u64::MAX, |p| p.wall_ms));
         let next = agent.poll_timed(now, &mut radio, &mut vessel, &mut || wall_ms() > cap);
-        log_events(id, &mut agent, &mut vessel);
+        log_events(id, now, &mut agent, &mut vessel);
         // Once a step: the radio's counters, and a dead radio said aloud.
         if step_of(now) != logged_step {
             let s = *agent.stats();
@@ -240,6 +262,23 @@ fn run_realtime(
                 eprintln!(
                     "onboard: boat {id}: RADIO NOT TRANSMITTING: no frame went out in step {logged_step}, {failed} refused or failed"
                 );
+                let text = format!("LP{id} radio not transmitting");
+                vessel
+                    .state
+                    .say(now, MavSeverity::MAV_SEVERITY_ERROR, &text);
+            }
+            let step = u32::try_from(logged_step).unwrap_or(u32::MAX);
+            let peers_heard = (0..usize::from(cfg.fleet_size))
+                .filter(|&b| b != usize::from(id))
+                .filter(|&b| agent.view().status(b, step) == PeerStatus::Fresh)
+                .count();
+            let values = StepValues {
+                step,
+                peers_heard: u8::try_from(peers_heard).unwrap_or(u8::MAX),
+                source: decision_source(&last, &s),
+            };
+            for (name, value) in values.named() {
+                vessel.state.tell(name, value);
             }
             eprintln!(
                 "onboard: boat {id}: step {logged_step}: radio {}; agent sent {} frames, {failed} transmit errors, {} receive errors, accepted {} frames",
@@ -252,10 +291,21 @@ fn run_realtime(
             last = s;
         }
         if next.is_none() {
-            eprintln!(
-                "onboard: boat {id}: mission over; the autopilot keeps the last waypoint ({:?})",
-                vessel.state.waypoint()
-            );
+            match vessel.state.last_sent() {
+                Some((c, confirmed)) => eprintln!(
+                    "onboard: boat {id}: mission over; the autopilot keeps the last waypoint sent, cell ({}, {}){}",
+                    c.row,
+                    c.col,
+                    if confirmed {
+                        " (it confirmed it)"
+                    } else {
+                        " (not confirmed by the autopilot)"
+                    }
+                ),
+                None => eprintln!(
+                    "onboard: boat {id}: mission over; no waypoint was sent to the autopilot"
+                ),
+            }
             return Ok(());
         }
         std::thread::sleep(TICK);

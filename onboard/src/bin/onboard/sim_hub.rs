@@ -139,7 +139,7 @@ pub fn run(
                 v.service(poll.now_ms);
                 let next_ms = agent.poll(poll.now_ms, &mut radio, v);
                 let sent = v.state.stats.commands_sent > before;
-                let events = log_events(id, &mut agent, v);
+                let events = log_events(id, poll.now_ms, &mut agent, v);
                 (next_ms, v.state.waypoint().filter(|_| sent), events)
             }
             None => {

@@ -28,6 +28,31 @@ pub struct AutopilotSettings {
     pub full_battery_steps: u32,
     /// The mission's step, to turn `time_remaining` into steps.
     pub step_ms: u64,
+    /// A waypoint the autopilot has not echoed (POSITION_TARGET_GLOBAL_INT)
+    /// this long after it was first sent in GUIDED is not being taken;
+    /// 0 turns the check off (an autopilot that reports no target).
+    pub confirm_within_ms: u64,
+    /// Where the boat's belief of its charge comes from.
+    pub charge: ChargeSource,
+}
+
+/// Where the boat's belief of its charge comes from (`docs/deploy.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ChargeSource {
+    /// The autopilot's percentage (BATTERY_STATUS, else SYS_STATUS), and
+    /// its `time_remaining` when it reports one. A smart battery (SMBus,
+    /// DroneCAN) measures its own charge; an analog monitor counts the
+    /// current consumed since the autopilot booted, so it reads 100 % after
+    /// every reboot.
+    Autopilot,
+    /// The pack voltage (SYS_STATUS `voltage_battery`), linear per cell
+    /// from `empty_mv` (0 %) to `full_mv` (100 %): true after a reboot,
+    /// but it sags under load.
+    Voltage {
+        cells: u8,
+        empty_mv: u16,
+        full_mv: u16,
+    },
 }
 
 impl Default for AutopilotSettings {
@@ -43,6 +68,8 @@ impl Default for AutopilotSettings {
             border_band_m: 20.0,
             full_battery_steps: 30,
             step_ms: 900_000,
+            confirm_within_ms: 5_000,
+            charge: ChargeSource::Autopilot,
         }
     }
 }
