@@ -2,6 +2,7 @@
 //! greedy) and uniformly random legal moves.
 
 use onboard::core::baseline::{LawnMower, greedy_moves};
+use onboard::core::capacity::MAX_BOATS;
 use onboard::core::pilot::{Decision, FallbackKind, Lookahead, Pilot, Situation};
 use onboard::core::planner::{PlanRequest, Planner, PlannerConfig, Start};
 use protocol::Move;
@@ -371,10 +372,14 @@ impl SimPolicy for ModelPolicy {
             boats: &marks[..out.len()],
             avoid: None,
         };
-        let batteries: Vec<Option<u32>> = env.boats().iter().map(|b| b.battery).collect();
+        // A fixed array, as on the boat: no allocation per step.
+        let mut batteries = [None; MAX_BOATS];
+        for (slot, b) in batteries.iter_mut().zip(env.boats()) {
+            *slot = b.battery;
+        }
         let ahead = Lookahead {
             steps_left: env.config().mission_steps.saturating_sub(env.t()),
-            batteries: &batteries,
+            batteries: &batteries[..env.boats().len().min(MAX_BOATS)],
         };
         let decision =
             self.pilot

@@ -181,9 +181,9 @@ impl<P: Policy> Pilot<P> {
         out: &mut [Move],
         out_of_time: &mut dyn FnMut() -> bool,
     ) -> Decision<PilotError<P::Error>> {
-        if self.planner.is_none() {
+        let Some((planner, seed)) = self.planner.as_mut() else {
             return self.decide(s, scratch, out);
-        }
+        };
         let n = out.len().min(s.boats.len()).min(MAX_BOATS);
         let mut offered = [Move::Stay; MAX_BOATS];
         let mut network_error = None;
@@ -196,9 +196,6 @@ impl<P: Policy> Pilot<P> {
                 }
             },
             None => None,
-        };
-        let Some((planner, seed)) = self.planner.as_mut() else {
-            return self.decide(s, scratch, out);
         };
         let mut boats = [Boat {
             cell: protocol::Cell::new(0, 0),
