@@ -14,16 +14,15 @@ near the lake; cells are recomputed here from latitude/longitude with an
 independent WGS84 formula.
 """
 
-import math
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import time
 from pathlib import Path
 
 import pytest
+from grid import Grid, free_udp_port, water
 from paths import REPO, onboard_binary
 from pymavlink import mavutil
 
@@ -41,39 +40,8 @@ SPEEDUP = 10
 GUIDED, HOLD = 15, 4
 
 
-def metres_per_degree(lat):
-    """WGS84 meridian and prime-vertical radii at `lat`, per degree."""
-    a, e2 = 6378137.0, 0.00669437999014
-    s = math.sin(math.radians(lat))
-    w = 1.0 - e2 * s * s
-    n = a / math.sqrt(w)
-    m = a * (1.0 - e2) / (w * math.sqrt(w))
-    return m * math.pi / 180.0, n * math.cos(math.radians(lat)) * math.pi / 180.0
-
-
-M_LAT, M_LON = metres_per_degree(ORIGIN[0])
-
-
-def centre(row, col):
-    return (
-        ORIGIN[0] - (row + 0.5) * CELL_M / M_LAT,
-        ORIGIN[1] + (col + 0.5) * CELL_M / M_LON,
-    )
-
-
-def cell_of(lat, lon):
-    return (
-        math.floor((ORIGIN[0] - lat) * M_LAT / CELL_M),
-        math.floor((lon - ORIGIN[1]) * M_LON / CELL_M),
-    )
-
-
-def free_udp_port():
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
+GRID = Grid(ORIGIN, CELL_M)
+centre, cell_of = GRID.centre, GRID.cell_of
 
 
 def pond(tmp_path):
@@ -310,13 +278,8 @@ def test_a_patrol_on_the_real_firmware_holds_disarms_blacks_out_and_says_farewel
     # next to the last, and the rover was in the boat's cell at step ends.
     steered = [cell_of(*t) for t in sitl.targets]
     assert len(set(steered)) >= 3, steered
-    water = {
-        (r, c)
-        for r, row in enumerate(line.split(",") for line in (lake / "mask.csv").read_text().split())
-        for c, v in enumerate(row)
-        if float(v) == 1.0
-    }
-    assert set(steered) <= water, steered
+    lake_water = water(lake / "mask.csv")
+    assert set(steered) <= lake_water, steered
     # Before the first mode change, the rover is in the cell it steers to
     # by the end of each step (a cell takes it about 0.5 s here).
     reached = [cells_at_step_end[k] for k in range(1, 4) if k in cells_at_step_end]

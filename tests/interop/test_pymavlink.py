@@ -11,11 +11,11 @@ resumes when it is back, puts its radio frames on the link, and exits 0
 when the mission ends.
 """
 
-import math
 import socket
 import subprocess
 import time
 
+from grid import Grid, free_udp_port, water
 from paths import REPO, onboard_binary
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as apm
@@ -26,44 +26,8 @@ CELL_M = 1100.0
 GUIDED, MANUAL = 15, 0
 
 
-def metres_per_degree(lat):
-    """WGS84 meridian and prime-vertical radii at `lat`, per degree."""
-    a, e2 = 6378137.0, 0.00669437999014
-    s = math.sin(math.radians(lat))
-    w = 1.0 - e2 * s * s
-    n = a / math.sqrt(w)
-    m = a * (1.0 - e2) / (w * math.sqrt(w))
-    return m * math.pi / 180.0, n * math.cos(math.radians(lat)) * math.pi / 180.0
-
-
-M_LAT, M_LON = metres_per_degree(ORIGIN[0])
-
-
-def centre(row, col):
-    return (
-        ORIGIN[0] - (row + 0.5) * CELL_M / M_LAT,
-        ORIGIN[1] + (col + 0.5) * CELL_M / M_LON,
-    )
-
-
-def cell_of(lat, lon):
-    return (
-        math.floor((ORIGIN[0] - lat) * M_LAT / CELL_M),
-        math.floor((lon - ORIGIN[1]) * M_LON / CELL_M),
-    )
-
-
-def water():
-    rows = [line.split(",") for line in (MAP / "mask.csv").read_text().split()]
-    return {(r, c) for r, row in enumerate(rows) for c, v in enumerate(row) if float(v) == 1.0}
-
-
-def free_udp_port():
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
+GRID = Grid(ORIGIN, CELL_M)
+centre, cell_of = GRID.centre, GRID.cell_of
 
 
 def test_onboard_flies_an_ardupilot_played_by_pymavlink(tmp_path):
@@ -109,7 +73,7 @@ origin = [{ORIGIN[0]}, {ORIGIN[1]}]
     boat = subprocess.Popen(
         [onboard_binary(), "run", "--config", str(config)], stdout=subprocess.DEVNULL, stderr=log
     )
-    lake = water()
+    lake = water(MAP / "mask.csv")
     here = (1, 4)
     targets = []  # (time, mode, cell, message)
     frames = 0
