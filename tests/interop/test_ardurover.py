@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 import pytest
+from boat import one_boat_toml
 from grid import Grid, free_udp_port, water
 from paths import REPO, onboard_binary
 from pymavlink import mavutil
@@ -162,34 +163,11 @@ class Sitl:
 
 
 def boat_toml(path, map_folder, autopilot_port, t0_ms, steps, step_ms, extra=""):
-    path.write_text(
-        f"""
-boat_id = 0
-fleet_size = 1
-fleet_id = 7
-fleet_key = "000102030405060708090a0b0c0d0e0f"
-map = "{map_folder}"
-mission_steps = {steps}
-
-[timing]
-t0_ms = {t0_ms}
-step_ms = {step_ms}
-slot_ms = 200
-repeats = 1
-deadline_ms = 1000
-
-[link]
-kind = "udp"
-bind = "127.0.0.1:0"
-peers = ["127.0.0.1:9"]
-
-[autopilot]
-endpoint = "udpin:127.0.0.1:{autopilot_port}"
-border_band_m = 3.0
-{extra}
-[geo]
-origin = [{ORIGIN[0]}, {ORIGIN[1]}]
-"""
+    """A boat listening for the firmware's companion link on `autopilot_port`
+    (its radio frames go to the discard port)."""
+    one_boat_toml(
+        path, map_folder, ORIGIN, f"udpin:127.0.0.1:{autopilot_port}", t0_ms, steps, step_ms, 9,
+        "border_band_m = 3.0\n" + extra,
     )
 
 

@@ -15,6 +15,7 @@ import socket
 import subprocess
 import time
 
+from boat import one_boat_toml
 from grid import Grid, free_udp_port, water
 from paths import REPO, onboard_binary
 from pymavlink import mavutil
@@ -38,33 +39,8 @@ def test_onboard_flies_an_ardupilot_played_by_pymavlink(tmp_path):
     steps, step_ms = 8, 2000
     t0_ms = int(time.time() * 1000) + 2500
     config = tmp_path / "boat.toml"
-    config.write_text(
-        f"""
-boat_id = 0
-fleet_size = 1
-fleet_id = 7
-fleet_key = "000102030405060708090a0b0c0d0e0f"
-map = "{MAP}"
-mission_steps = {steps}
-
-[timing]
-t0_ms = {t0_ms}
-step_ms = {step_ms}
-slot_ms = 200
-repeats = 1
-deadline_ms = 1000
-
-[link]
-kind = "udp"
-bind = "127.0.0.1:0"
-peers = ["127.0.0.1:{peer.getsockname()[1]}"]
-
-[autopilot]
-endpoint = "udpout:127.0.0.1:{ap_port}"
-
-[geo]
-origin = [{ORIGIN[0]}, {ORIGIN[1]}]
-"""
+    one_boat_toml(
+        config, MAP, ORIGIN, f"udpout:127.0.0.1:{ap_port}", t0_ms, steps, step_ms, peer.getsockname()[1]
     )
     autopilot = mavutil.mavlink_connection(
         f"udpin:127.0.0.1:{ap_port}", source_system=1, source_component=1, dialect="ardupilotmega"
