@@ -4,7 +4,8 @@
 //! ([`eval`]) and paired between policies ([`compare`]), pictures ([`plot`]) and the throughput benchmark ([`bench`]);
 //! with the `missions` feature, the LoRa channel's missions of real agents
 //! ([`mission`], [`loopback`] with the ArduPilot stand-in [`autopilot_sim`])
-//! and the loss sweep ([`sweep`]). [`maps`] finds the repository's maps.
+//! and the loss sweep ([`sweep`]). [`maps`] finds the repository's maps;
+//! [`review`] draws a mission from its boats' event logs.
 
 #[cfg(feature = "missions")]
 pub mod autopilot_sim;
@@ -21,5 +22,6 @@ pub mod maps;
 pub mod mission;
 pub mod plot;
 pub mod policy;
+pub mod review;
 #[cfg(feature = "missions")]
 pub mod sweep;

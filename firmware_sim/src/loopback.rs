@@ -167,9 +167,22 @@ impl Processes {
             .map_err(io("hub send"))
     }
 
-    fn stop(&mut self) {
+    /// Stops every boat, telling each where it ended (`cells[i]`, when
+    /// the hub is its position source).
+    fn stop(&mut self, cells: &[Option<[u8; 2]>]) {
         for i in 0..self.addrs.len() {
-            let _ = self.send(i, &HubMessage::Stop);
+            let cell = cells.get(i).copied().flatten();
+            let cell = match self.autopilots.get_mut(i) {
+                // Over MAVLink the autopilot reports where the boat ended.
+                Some(ap) => {
+                    if let Some([r, c]) = cell {
+                        let _ = ap.report(Cell::new(r, c), None, self.timing.step_ms, false);
+                    }
+                    None
+                }
+                None => cell,
+            };
+            let _ = self.send(i, &HubMessage::Stop { cell });
         }
         for child in &mut self.children {
             // A boat that does not exit within a second is killed.
@@ -187,7 +200,7 @@ impl Processes {
 
 impl Drop for Processes {
     fn drop(&mut self) {
-        self.stop();
+        self.stop(&[]);
     }
 }
 
@@ -316,6 +329,11 @@ impl Fleet for Processes {
 }
 
 /// Runs the mission with one `onboard run` process per boat.
+/// Boat `i`'s event log in the mission's folder.
+pub fn event_log_name(i: usize) -> String {
+    format!("boat{i}.events.jsonl")
+}
+
 pub fn run_processes(
     map: Arc<Map>,
     spec: &MissionSpec,
@@ -329,6 +347,13 @@ pub fn run_processes(
         .set_read_timeout(Some(REPLY_TIMEOUT))
         .map_err(io("hub socket"))?;
     let hub = socket.local_addr().map_err(io("hub socket"))?.to_string();
+    // A mission's event logs start empty (a boat restarted in it appends).
+    for i in 0..n {
+        let path = loopback.workdir.join(event_log_name(i));
+        if path.exists() {
+            std::fs::remove_file(&path).map_err(io("old event log"))?;
+        }
+    }
     let absolute = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
     let model = match &spec.policy {
         PolicySpec::Model(p) => Some(absolute(p)),
@@ -365,6 +390,7 @@ pub fn run_processes(
             fleet_key: KeyHex(hex::encode(spec.key.0)),
             epoch: 1,
             epoch_file: None,
+            event_log: Some(absolute(&loopback.workdir).join(event_log_name(i))),
             map: absolute(&loopback.map_dir),
             model: model.clone(),
             fallback: fallback.name().to_string(),
@@ -412,6 +438,14 @@ pub fn run_processes(
     // The refusal of a model is each process's to report (its log).
     let refused = vec![None; n];
     let report = drive(env, spec, &mut fleet, "processes", refused);
-    fleet.stop();
+    let cells: Vec<Option<[u8; 2]>> = match &report {
+        Ok(r) => r
+            .trajectories
+            .iter()
+            .map(|t| t.last().map(|c| [c.row, c.col]))
+            .collect(),
+        _ => Vec::new(),
+    };
+    fleet.stop(&cells);
     report
 }

@@ -15,7 +15,7 @@ use firmware_sim::env::{
 use firmware_sim::loopback::{Loopback, default_onboard, run_processes};
 use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
 use firmware_sim::sweep::{self, LossKind};
-use firmware_sim::{bench, eval, plot, policy};
+use firmware_sim::{bench, eval, plot, policy, review};
 use onboard::core::planner::PlannerConfig;
 
 #[derive(Parser)]
@@ -46,6 +46,23 @@ enum Command {
     Mission(MissionArgs),
     /// Missions over loss rates × seeds: a CSV and a retention plot.
     Sweep(SweepArgs),
+    /// A mission from its boats' event logs (`event_log` in boat.toml):
+    /// the summary, and with --out review.json and the same SVG maps as
+    /// `mission --out`.
+    Review(ReviewArgs),
+}
+
+#[derive(Args)]
+struct ReviewArgs {
+    /// The boats' map: a map folder, or the name of one under maps/.
+    #[arg(long, default_value = "ypacarai_14x10")]
+    map: String,
+    /// Folder for review.json, idleness.svg and visits.svg.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// The event logs, one per boat.
+    #[arg(required = true)]
+    logs: Vec<PathBuf>,
 }
 
 #[derive(Args)]
@@ -555,6 +572,37 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
     Ok(())
 }
 
+fn run_review(args: ReviewArgs) -> Result<(), String> {
+    let file = firmware_sim::maps::load(&args.map).map_err(|e| e.to_string())?;
+    let logs = args
+        .logs
+        .iter()
+        .map(|p| review::BoatLog::read(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let r = review::review(&file.map, &logs)?;
+    print!("{}", r.summary());
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+        let json = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
+        let path = dir.join("review.json");
+        std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))?;
+        let written = plot::write_maps(
+            dir,
+            &file.map,
+            r.steps,
+            &r.trajectories,
+            &r.final_idleness,
+            &r.final_visits,
+        )
+        .map_err(|e| format!("--out: {e}"))?;
+        eprintln!("wrote {}", path.display());
+        for p in written {
+            eprintln!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
 fn run_sweep(args: SweepArgs) -> Result<(), String> {
     let mut kinds = vec![LossKind::Iid];
     if args.burst {
@@ -592,6 +640,7 @@ fn main() -> ExitCode {
         Command::Rollout(args) => rollout(args),
         Command::Mission(args) => run_mission(args),
         Command::Sweep(args) => run_sweep(args),
+        Command::Review(args) => run_review(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -196,7 +196,7 @@ fn dead_boats_stop_and_are_obstacles_in_every_view() {
         }
     }
     assert!(
-        r.log.iter().any(|l| l.contains("PeerFarewell")),
+        r.log.iter().any(|l| l.contains("said farewell")),
         "{:?}",
         r.log
     );
@@ -233,7 +233,35 @@ mod loopback {
     //! The same missions with one real `onboard run` process per boat over
     //! loopback UDP (the `onboard` binary of this workspace's target dir).
     use super::*;
-    use firmware_sim::loopback::{Loopback, default_onboard, run_processes};
+    use firmware_sim::loopback::{Loopback, default_onboard, event_log_name, run_processes};
+    use firmware_sim::mission::MissionReport;
+    use firmware_sim::review::{BoatLog, Review, review};
+
+    /// The mission reviewed from the boats' event logs is the mission the
+    /// ground truth ran: the same trajectories, final maps, μ and reward,
+    /// deaths, and each boat's frames and decisions.
+    fn reviewed_as_run(r: &MissionReport, lb: &Loopback) -> Review {
+        let logs: Vec<BoatLog> = (0..r.agents)
+            .map(|i| BoatLog::read(&lb.workdir.join(event_log_name(i))).unwrap())
+            .collect();
+        let v = review(&map14(), &logs).unwrap();
+        assert_eq!(v.trajectories, r.trajectories);
+        assert_eq!(v.final_idleness, r.final_idleness);
+        assert_eq!(v.final_visits, r.final_visits);
+        assert_eq!(v.mu, r.mu);
+        assert_eq!(v.reward, r.reward);
+        for (b, t) in v.boats.iter().zip(&r.boats) {
+            // A battery that ends with the last step is never seen aboard.
+            assert_eq!(b.died_at, t.died_at.filter(|&d| d < r.steps));
+            if b.boots == 1 {
+                assert_eq!(b.network + b.fallback + b.planner, t.stats.decisions);
+                assert_eq!(b.frames_sent, t.stats.frames_sent);
+                assert_eq!(b.rejected, t.stats.rejected);
+                assert_eq!(b.steps_missing, 0);
+            }
+        }
+        v
+    }
 
     fn loopback(name: &str, restart: Option<(usize, u32)>) -> Loopback {
         let onboard = default_onboard();
@@ -264,7 +292,9 @@ mod loopback {
         ] {
             let mut spec = MissionSpec::new(3, policy.clone(), 9);
             spec.channel = ChannelSpec::parse(channel, 9).unwrap();
-            let processes = run_processes(map.clone(), &spec, &loopback("same", None)).unwrap();
+            let lb = loopback("same", None);
+            let processes = run_processes(map.clone(), &spec, &lb).unwrap();
+            reviewed_as_run(&processes, &lb);
             let inprocess = run_inprocess(map.clone(), &spec).unwrap();
             let what = format!("{} over {channel}", policy.name());
             assert_eq!(processes.runner, "processes");
@@ -296,7 +326,12 @@ mod loopback {
         let mut spec = MissionSpec::new(3, model("ddql_n3"), 3);
         // The attacker replays captured frames, old-epoch ones of boat 1 too.
         spec.channel = ChannelSpec::parse("attack:0.5", 9).unwrap();
-        let r = run_processes(map.clone(), &spec, &loopback("restart", Some((1, 12)))).unwrap();
+        let lb = loopback("restart", Some((1, 12)));
+        let r = run_processes(map.clone(), &spec, &lb).unwrap();
+        // Its log holds both boots; every step was decided by one of them.
+        let v = reviewed_as_run(&r, &lb);
+        assert_eq!(v.boats[1].boots, 2);
+        assert_eq!(v.boats[1].network, 30);
         assert!(
             r.log.iter().any(|l| l.contains("process killed")),
             "{:?}",
@@ -325,6 +360,7 @@ mod loopback {
         let mut lb = loopback("mavlink", None);
         lb.mavlink = true;
         let over_mavlink = run_processes(map.clone(), &spec, &lb).unwrap();
+        reviewed_as_run(&over_mavlink, &lb);
         let inprocess = run_inprocess(map.clone(), &spec).unwrap();
         assert_eq!(over_mavlink.trajectories, inprocess.trajectories);
         assert_eq!(over_mavlink.reward, inprocess.reward);
@@ -357,6 +393,7 @@ mod loopback {
         lb.mavlink = true;
         lb.autopilot_outage = Some((1, 10, 14));
         let r = run_processes(map.clone(), &spec, &lb).unwrap();
+        reviewed_as_run(&r, &lb);
         let boat1: Vec<&String> = r.log.iter().filter(|l| l.starts_with("boat 1 ")).collect();
         let at = |needle: &str| {
             boat1
@@ -368,10 +405,13 @@ mod loopback {
         let back = at("AUTOPILOT BACK IN GUIDED");
         assert!(lost < back);
         // No fix for exactly the four silent steps.
-        let no_fix: Vec<&&String> = boat1.iter().filter(|l| l.contains("NoFix")).collect();
+        let no_fix: Vec<&&String> = boat1
+            .iter()
+            .filter(|l| l.contains("no position fix"))
+            .collect();
         assert_eq!(no_fix.len(), 4, "{no_fix:?}");
         for step in 10..14 {
-            assert!(no_fix.iter().any(|l| l.contains(&format!("step: {step} "))));
+            assert!(no_fix.iter().any(|l| l.contains(&format!("step {step}: "))));
         }
         // It held: no command reached the autopilot in steps 10..14, so it
         // stayed in its cell; before and after, it moved.

@@ -184,6 +184,11 @@ fn parse(text: &str) -> Result<BoatConfig, String> {
 /// `onboard run` on `text` (its map the repository's 14×10): its exit
 /// code and stderr.
 fn run_onboard(name: &str, text: &str) -> (Option<i32>, String) {
+    run_onboard_with(name, text, None)
+}
+
+/// [`run_onboard`] with `RUST_LOG` set (or removed).
+fn run_onboard_with(name: &str, text: &str, rust_log: Option<&str>) -> (Option<i32>, String) {
     let dir =
         std::env::temp_dir().join(format!("lakepatrol-boatcfg-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -194,10 +199,15 @@ fn run_onboard(name: &str, text: &str) -> (Option<i32>, String) {
         &format!("map = {:?}", map.display().to_string()),
     );
     std::fs::write(&path, text).unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_onboard"))
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_onboard"));
+    command
         .args(["run", "--config", path.to_str().unwrap()])
-        .output()
-        .unwrap();
+        .env_remove("JOURNAL_STREAM")
+        .env_remove("RUST_LOG");
+    if let Some(filter) = rust_log {
+        command.env("RUST_LOG", filter);
+    }
+    let out = command.output().unwrap();
     (
         out.status.code(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
@@ -213,6 +223,20 @@ fn onboard_run_refuses_a_broken_config_with_one_sentence() {
     assert_eq!(code, Some(2));
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("fleet_size"), "{err}");
+    // On a terminal: the time (UTC, RFC 3339) and the level lead the line.
+    let (date, rest) = err.split_once('T').unwrap();
+    assert_eq!(date.len(), 10, "{err}");
+    assert!(rest.contains("Z ERROR onboard: "), "{err}");
+}
+
+#[test]
+fn rust_log_filters_what_onboard_run_says() {
+    let broken = GOOD.replacen("fleet_size = 3", "fleet_size = 0", 1);
+    // The error is at level error: a filter of warn keeps it, off drops it.
+    let (code, err) = run_onboard_with("log-warn", &broken, Some("warn"));
+    assert_eq!((code, err.lines().count()), (Some(2), 1), "{err}");
+    let (code, err) = run_onboard_with("log-off", &broken, Some("off"));
+    assert_eq!((code, err.as_str()), (Some(2), ""), "{err}");
 }
 
 /// A boat on a real SX1262 with its autopilot on MAVLink.

@@ -56,6 +56,7 @@ fleet_key = "000102030405060708090a0b0c0d0e0f"
 map = "{maps}"
 mission_steps = {steps}
 launch = [[1, 4], [6, 1]]
+event_log = "events.jsonl"
 
 [timing]
 t0_ms = {t0}
@@ -89,6 +90,9 @@ origin = [{}, {}]
     let log = std::fs::File::create(dir.join("onboard.log")).unwrap();
     let mut boat = std::process::Command::new(env!("CARGO_BIN_EXE_onboard"))
         .args(["run", "--config", config.to_str().unwrap()])
+        // As under systemd: stderr is the journal.
+        .env("JOURNAL_STREAM", "8:12345")
+        .env_remove("RUST_LOG")
         .stderr(log)
         .spawn()
         .unwrap();
@@ -214,14 +218,66 @@ origin = [{}, {}]
         text.contains("autopilot found: system 1, component 1"),
         "{text}"
     );
+    // Each line with its syslog priority for journald: the mismatch is an
+    // error (3), the step's counters information (6).
     assert!(
-        text.contains("HelloMismatch { peer: 1, what: Model }"),
+        text.contains("<3>boat 0: boat 1 announces another model"),
         "{text}"
     );
+    assert!(text.lines().all(|l| l.starts_with('<')), "{text}");
     assert!(text.contains("mission over"), "{text}");
     // The radio's own counters, once a step.
     assert!(
-        text.contains("step 0: radio UartStats { sent: ") && text.contains("agent sent "),
+        text.contains("<6>boat 0: step 0: radio UartStats { sent: ")
+            && text.contains("agent sent "),
         "{text}"
     );
+    // The event log, next to boat.toml: a start, a step record per step
+    // (the peer's frames counted), the autopilot found, the mismatch, and
+    // the end with the last waypoint, confirmed.
+    let events = onboard::boat::event_log::read(&dir.join("events.jsonl")).unwrap();
+    assert!(!events.torn_tail);
+    use onboard::boat::event_log::Record;
+    let records = &events.records;
+    assert!(
+        matches!(&records[0], Record::Start(s) if s.boat == 0 && s.fleet_size == 2 && s.mission_steps == steps as u32)
+    );
+    let decided: Vec<u32> = records
+        .iter()
+        .filter_map(|r| match r {
+            Record::Step(s) => Some(s.step),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        decided,
+        (0..steps as u32).collect::<Vec<_>>(),
+        "{records:?}"
+    );
+    assert!(
+        records
+            .iter()
+            .any(|r| matches!(r, Record::Step(s) if s.frames_accepted > 0))
+    );
+    assert!(
+        records
+            .iter()
+            .any(|r| matches!(r, Record::Autopilot { event, .. } if event.get("found").is_some())),
+        "{records:?}"
+    );
+    assert!(records.iter().any(|r| matches!(
+        r,
+        Record::Agent {
+            event: onboard::core::agent::Event::HelloMismatch { peer: 1, .. },
+            ..
+        }
+    )));
+    match records.last() {
+        Some(Record::End(e)) => {
+            assert_eq!(e.last_waypoint, Some([last.row, last.col]));
+            assert!(e.confirmed);
+            assert_eq!(e.stats.decisions, steps as u32);
+        }
+        other => panic!("the log ends with {other:?}"),
+    }
 }

@@ -3,7 +3,8 @@ of one, a UDP radio link, 200 ms slots, the autopilot on MAVLink."""
 
 
 def one_boat_toml(path, map_folder, origin, endpoint, t0_ms, steps, step_ms, radio_peer_port, autopilot_extra=""):
-    """Writes it to `path`; `autopilot_extra` is more `[autopilot]` lines."""
+    """Writes it to `path`; `autopilot_extra` is more `[autopilot]` lines.
+    The boat's event log goes next to it: `boat.toml` → `boat.events.jsonl`."""
     path.write_text(
         f"""
 boat_id = 0
@@ -12,6 +13,7 @@ fleet_id = 7
 fleet_key = "000102030405060708090a0b0c0d0e0f"
 map = "{map_folder}"
 mission_steps = {steps}
+event_log = "{path.stem}.events.jsonl"
 
 [timing]
 t0_ms = {t0_ms}

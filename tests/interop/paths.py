@@ -1,4 +1,5 @@
-"""Where the interop tests find the repository and the `onboard` binary."""
+"""Where the interop tests find the repository and the `onboard` and
+`firmware_sim` binaries."""
 
 import os
 from pathlib import Path
@@ -6,10 +7,16 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[2]
 
 
+def _debug_binary(name):
+    target = os.environ.get("CARGO_TARGET_DIR", str(REPO / "target"))
+    return os.path.join(target, "debug", name)
+
+
 def onboard_binary():
     """`$LAKEPATROL_ONBOARD`, or the debug build under the cargo target dir."""
-    path = os.environ.get("LAKEPATROL_ONBOARD")
-    if path:
-        return path
-    target = os.environ.get("CARGO_TARGET_DIR", str(REPO / "target"))
-    return os.path.join(target, "debug", "onboard")
+    return os.environ.get("LAKEPATROL_ONBOARD") or _debug_binary("onboard")
+
+
+def firmware_sim_binary():
+    """The debug build of `firmware_sim` under the cargo target dir."""
+    return _debug_binary("firmware_sim")

@@ -14,6 +14,7 @@ near the lake; cells are recomputed here from latitude/longitude with an
 independent WGS84 formula.
 """
 
+import json
 import os
 import shutil
 import signal
@@ -24,7 +25,7 @@ from pathlib import Path
 import pytest
 from boat import one_boat_toml
 from grid import Grid, free_udp_port, water
-from paths import REPO, onboard_binary
+from paths import REPO, firmware_sim_binary, onboard_binary
 from pymavlink import mavutil
 
 ARDUROVER = os.environ.get("LAKEPATROL_ARDUROVER")
@@ -260,7 +261,8 @@ def test_a_patrol_on_the_real_firmware_holds_disarms_blacks_out_and_says_farewel
     assert set(steered) <= lake_water, steered
     # Before the first mode change, the rover is in the cell it steers to
     # by the end of each step (a cell takes it about 0.5 s here).
-    reached = [cells_at_step_end[k] for k in range(1, 4) if k in cells_at_step_end]
+    reached_at = {k: cells_at_step_end[k] for k in range(1, 4) if k in cells_at_step_end}
+    reached = list(reached_at.values())
     assert len(reached) >= 2 and all(at == to for at, to in reached), (reached, text)
     assert "autopilot steering to our waypoint" in text, text
     # HOLD and back, disarmed and re-armed, a blackout and recovery.
@@ -270,12 +272,28 @@ def test_a_patrol_on_the_real_firmware_holds_disarms_blacks_out_and_says_farewel
     assert text.count("AUTOPILOT BACK IN GUIDED") >= 3, text
     assert blackout_from is not None
     # The battery farewell, and its line on the ground station.
-    assert "BatteryEmpty" in text, text
+    assert "BATTERY EMPTY" in text, text
     ours = [(sev, t) for sys_id, comp, sev, t in sitl.statustexts if (sys_id, comp) == (1, 191)]
     farewells = [sev for sev, t in ours if "battery empty: farewell" in t]
     assert farewells == [mavutil.mavlink.MAV_SEVERITY_CRITICAL], ours
     assert any("disarmed in GUIDED" in t for _, t in ours), ours
     assert any(name == "LP_STEP" for name, _ in sitl.named), sitl.named
+    # The patrol on the real firmware, reviewed from the boat's event log
+    # with the simulator's tools: its cells at the starts of steps 2..4 are
+    # where the firmware had the rover at the ends of steps 1..3.
+    review = subprocess.run(
+        [firmware_sim_binary(), "review", "--map", str(lake), "--out", str(tmp_path / "review"),
+         str(tmp_path / "boat.events.jsonl")],
+        capture_output=True, text=True, timeout=60,
+    )
+    assert review.returncode == 0, review.stderr
+    assert review.stdout.startswith("review: 1 boats, 14 steps, from 1 event logs"), review.stdout
+    reviewed = json.loads((tmp_path / "review" / "review.json").read_text())
+    cells = [(c["row"], c["col"]) for c in reviewed["trajectories"][0]]
+    for k, (at, _) in reached_at.items():
+        assert cells[k + 1] == at, (k, cells, reached_at)
+    assert reviewed["boats"][0]["died_at"] is not None, reviewed["boats"]
+    assert (tmp_path / "review" / "visits.svg").stat().st_size > 0
 
 
 def test_a_system_id_mismatch_and_an_unbound_autopilot_are_said(tmp_path):

@@ -188,7 +188,7 @@ impl Fleet for InProcess {
         let mut radio = SimRadio { channel, me: i };
         let next = self.agents[i].poll(now_ms, &mut radio, vessel);
         while let Some(e) = self.agents[i].pop_event() {
-            log.push(format!("boat {i} at {now_ms} ms: {e:?}"));
+            log.push(format!("boat {i} at {now_ms} ms: {e}"));
         }
         Ok(next)
     }

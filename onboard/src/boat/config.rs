@@ -1,7 +1,7 @@
 //! `boat.toml`: everything `onboard run` needs, validated with errors that
 //! name the key. Callers see only the validated [`BoatConfig`]; the file's
 //! form ([`BoatToml`]) is for writing configs (the simulator's missions).
-//! Relative paths (`map`, `model`, `epoch_file`) are relative to the
+//! Relative paths (`map`, `model`, `epoch_file`, `event_log`) are relative to the
 //! folder of the `boat.toml` that names them.
 
 use std::path::{Path, PathBuf};
@@ -44,6 +44,9 @@ pub struct BoatToml {
     pub epoch: u16,
     #[serde(default)]
     pub epoch_file: Option<PathBuf>,
+    /// The event log (JSON lines, appended); absent: none is written.
+    #[serde(default)]
+    pub event_log: Option<PathBuf>,
     /// The map folder.
     pub map: PathBuf,
     /// The exported policy; absent: patrol on the fallback.
@@ -358,6 +361,8 @@ pub struct BoatConfig {
     /// The configured epoch (the floor of this boot's, with `epoch_file`).
     pub epoch: u16,
     pub epoch_file: Option<PathBuf>,
+    /// The event log to append to, when configured.
+    pub event_log: Option<PathBuf>,
     pub map: PathBuf,
     /// The exported policy; `None`: patrol on the fallback.
     pub model: Option<PathBuf>,
@@ -521,6 +526,7 @@ pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
         key: FleetKey(key),
         epoch: raw.epoch,
         epoch_file: raw.epoch_file.as_deref().map(resolve),
+        event_log: raw.event_log.as_deref().map(resolve),
         map: resolve(&raw.map),
         model: raw.model.as_deref().map(resolve),
         fallback,

@@ -11,6 +11,7 @@
 //! | [`map_file`], [`config`] | `std` | map folders and `boat.toml`, validated |
 //! | [`epoch`] | `std` | the boot epoch, durable across reboots and power cuts |
 //! | [`golden`] | `std` | golden-vector files (the reference outputs of a model) |
+//! | [`event_log`] | `std` | the boat's event log (JSON lines), written and read back |
 //! | [`model`] | `tract` | the exported network under tract |
 //! | [`ort_runtime`] | `ort` | ONNX Runtime, the reference runtime of `verify-model` |
 //! | [`autopilot`] | `mavlink` | MAVLink 2 to ArduPilot: the boat's [`Vessel`](crate::core::ports::Vessel) |
@@ -20,6 +21,7 @@
 pub mod autopilot;
 pub mod config;
 pub mod epoch;
+pub mod event_log;
 pub mod golden;
 #[cfg(feature = "linux-hal")]
 pub mod links;

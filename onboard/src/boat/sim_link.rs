@@ -14,8 +14,12 @@ use serde::{Deserialize, Serialize};
 #[serde(tag = "t", rename_all = "snake_case")]
 pub enum HubMessage {
     Poll(HubPoll),
-    /// The mission is over: exit.
-    Stop,
+    /// The mission is over: exit. `cell`: where the boat ended (`None`
+    /// when its autopilot is its position source, or never known).
+    Stop {
+        #[serde(default)]
+        cell: Option<[u8; 2]>,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,50 +1,258 @@
-//! What `onboard run` logs: the agent's and the autopilot's events, one
-//! line each on stderr (journald on a boat), also returned for the
-//! simulator's hub; those that change the patrol also go to the operator
-//! as STATUSTEXT through the autopilot.
+//! What `onboard run` logs. Text lines through the `log` crate on stderr
+//! (levels, a `RUST_LOG` filter; under systemd each line carries its
+//! syslog priority for journald), the event log's JSON lines when
+//! `event_log` is set, and, for what changes the patrol, STATUSTEXT to the
+//! operator through the autopilot.
 
-use onboard::boat::autopilot::MavlinkVessel;
+use std::io::Write as _;
+use std::sync::Arc;
+
+use log::Level;
+use mavlink::dialects::ardupilotmega::MavSeverity;
 use onboard::boat::autopilot::operator::{agent_notice, autopilot_notice};
-use onboard::core::agent::Event;
+use onboard::boat::autopilot::{Helm, MavlinkVessel};
+use onboard::boat::event_log::{End, EventLog, Record, Start, StepRecord};
+use onboard::core::agent::{Event, Stats};
+use onboard::core::fleet::PeerStatus;
+use onboard::core::world::Map;
+use onboard::protocol::{Cell, Move};
 
 use super::BoatAgent;
 
-/// The autopilot's events, then the agent's, at `now_ms`.
-pub fn log_events(
+/// The logger of `onboard run`: `RUST_LOG` filters (default `info`). On a
+/// terminal or a file each line is `TIME LEVEL text`; when stderr is the
+/// journal (systemd sets `JOURNAL_STREAM`), `<priority>text`: journald
+/// reads the priority and adds the time itself.
+pub fn init() {
+    let journal = std::env::var_os("JOURNAL_STREAM").is_some();
+    let mut builder =
+        env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info"));
+    if journal {
+        builder.format(|buf, r| {
+            let priority = match r.level() {
+                Level::Error => 3,
+                Level::Warn => 4,
+                Level::Info => 6,
+                Level::Debug | Level::Trace => 7,
+            };
+            writeln!(buf, "<{priority}>{}", r.args())
+        });
+    } else {
+        builder.format(|buf, r| {
+            writeln!(
+                buf,
+                "{} {:<5} {}",
+                buf.timestamp_millis(),
+                r.level(),
+                r.args()
+            )
+        });
+    }
+    // Only fails if a logger is already set (it is not).
+    let _ = builder.try_init();
+}
+
+/// The log level of an operator severity.
+fn level(severity: MavSeverity) -> Level {
+    use MavSeverity::*;
+    match severity {
+        MAV_SEVERITY_EMERGENCY
+        | MAV_SEVERITY_ALERT
+        | MAV_SEVERITY_CRITICAL
+        | MAV_SEVERITY_ERROR => Level::Error,
+        MAV_SEVERITY_WARNING => Level::Warn,
+        MAV_SEVERITY_NOTICE | MAV_SEVERITY_INFO => Level::Info,
+        MAV_SEVERITY_DEBUG => Level::Debug,
+    }
+}
+
+/// The level of an agent event the operator is not told of.
+fn quiet_level(e: &Event) -> Level {
+    match e {
+        Event::NoFix { .. } | Event::Helm { .. } => Level::Warn,
+        _ => Level::Info,
+    }
+}
+
+/// Peers of `me` whose position for `step` was heard, not predicted.
+pub fn peers_heard(agent: &BoatAgent, me: u8, step: u32) -> u8 {
+    let n = agent.view().fleet_size();
+    let heard = (0..n)
+        .filter(|&b| b != usize::from(me))
+        .filter(|&b| agent.view().status(b, step) == PeerStatus::Fresh)
+        .count();
+    u8::try_from(heard).unwrap_or(u8::MAX)
+}
+
+/// A boat's logs: its id, the event log if configured, and the counters
+/// at the last step record (each record carries the frames since).
+pub struct Journal {
     id: u8,
-    now_ms: u64,
-    agent: &mut BoatAgent,
-    vessel: &mut MavlinkVessel,
-) -> Vec<String> {
-    let mut out = Vec::new();
-    while let Some(e) = vessel.pop_event() {
-        eprintln!("onboard: boat {id}: {e}");
-        if let Some((severity, text)) = autopilot_notice(id, &e) {
-            vessel.state.say(now_ms, severity, &text);
-        }
-        out.push(e.to_string());
-    }
-    while let Some(e) = agent.pop_event() {
-        if let Some((severity, text)) = agent_notice(id, &e) {
-            vessel.state.say(now_ms, severity, &text);
-        }
-        out.push(log_agent_event(id, &e));
-    }
-    out
+    map: Arc<Map>,
+    events: Option<EventLog>,
+    last: Stats,
+    /// The last step that began without a position fix.
+    no_fix: Option<u32>,
 }
 
-/// One agent event on stderr, returned in its Debug form.
-fn log_agent_event(id: u8, e: &Event) -> String {
-    let line = format!("{e:?}");
-    eprintln!("onboard: boat {id}: {line}");
-    line
-}
+impl Journal {
+    /// Opens the event log (if `start`'s boat has one) and writes `start`.
+    pub fn open(
+        map: Arc<Map>,
+        path: Option<&std::path::Path>,
+        start: Start,
+    ) -> Result<Journal, String> {
+        let events = path.map(EventLog::open).transpose()?;
+        let mut journal = Journal {
+            id: start.boat,
+            map,
+            events,
+            last: Stats::default(),
+            no_fix: None,
+        };
+        journal.record(&Record::Start(start));
+        Ok(journal)
+    }
 
-/// The agent's events, logged and returned in their Debug form (a boat
-/// without an autopilot link: the simulator's hub).
-#[cfg(feature = "sim-hub")]
-pub fn agent_events(id: u8, agent: &mut BoatAgent) -> Vec<String> {
-    std::iter::from_fn(|| agent.pop_event())
-        .map(|e| log_agent_event(id, &e))
-        .collect()
+    /// Appends a record; a log that fails (a full disk) is said once and
+    /// dropped: the patrol goes on.
+    fn record(&mut self, r: &Record) {
+        if let Some(log) = &mut self.events
+            && let Err(e) = log.write(r)
+        {
+            log::error!("boat {}: EVENT LOG FAILED, no more records: {e}", self.id);
+            self.events = None;
+        }
+    }
+
+    /// One text line at `level`.
+    pub fn say(&self, level: Level, text: std::fmt::Arguments<'_>) {
+        log::log!(level, "boat {}: {text}", self.id);
+    }
+
+    /// After a poll at `now_ms`: the autopilot's events, then the agent's
+    /// (text log, event log, operator), then a step record if the agent
+    /// decided. Returns the events' sentences (for the simulator's hub).
+    pub fn after_poll(
+        &mut self,
+        now_ms: u64,
+        agent: &mut BoatAgent,
+        mut vessel: Option<&mut MavlinkVessel>,
+    ) -> Vec<String> {
+        let id = self.id;
+        let mut out = Vec::new();
+        if let Some(v) = vessel.as_deref_mut() {
+            while let Some(e) = v.pop_event() {
+                let text = e.to_string();
+                let notice = autopilot_notice(id, &e);
+                let lvl = notice.as_ref().map_or(Level::Info, |(s, _)| level(*s));
+                self.say(lvl, format_args!("{text}"));
+                if let Some((severity, line)) = notice {
+                    v.state.say(now_ms, severity, &line);
+                }
+                let event = serde_json::to_value(&e).unwrap_or(serde_json::Value::Null);
+                self.record(&Record::Autopilot {
+                    t_ms: now_ms,
+                    event,
+                    text: text.clone(),
+                });
+                out.push(text);
+            }
+        }
+        while let Some(e) = agent.pop_event() {
+            if let Event::NoFix { step } = e {
+                self.no_fix = Some(step);
+            }
+            let text = e.to_string();
+            let notice = agent_notice(id, &e);
+            let lvl = notice.as_ref().map_or(quiet_level(&e), |(s, _)| level(*s));
+            self.say(lvl, format_args!("{text}"));
+            if let (Some(v), Some((severity, line))) = (vessel.as_deref_mut(), notice) {
+                v.state.say(now_ms, severity, &line);
+            }
+            self.record(&Record::Agent {
+                t_ms: now_ms,
+                event: e,
+                text: text.clone(),
+            });
+            out.push(text);
+        }
+        let stats = *agent.stats();
+        if stats.decisions != self.last.decisions {
+            let at_helm = vessel.is_none_or(|v| v.state.helm() == Helm::Guided);
+            self.step_record(now_ms, agent, &stats, at_helm);
+        }
+        out
+    }
+
+    fn step_record(&mut self, now_ms: u64, agent: &BoatAgent, stats: &Stats, at_helm: bool) {
+        let me = usize::from(self.id);
+        let step = agent.step().saturating_sub(1);
+        let (plan, marks) = agent.last_decision();
+        let Some(own) = marks.get(me) else {
+            return;
+        };
+        let mv = plan.get(me).copied().unwrap_or(Move::Stay);
+        let waypoint: Cell = self.map.target(own.cell, mv).unwrap_or(own.cell);
+        let last = self.last;
+        let record = StepRecord {
+            t_ms: now_ms,
+            step,
+            cell: [own.cell.row, own.cell.col],
+            fix: self.no_fix != Some(step),
+            fleet: marks
+                .iter()
+                .map(|m| (m.cell.row, m.cell.col, m.dead))
+                .collect(),
+            plan: plan.iter().map(|m| m.code()).collect(),
+            waypoint: [waypoint.row, waypoint.col],
+            at_helm,
+            source: stats.source_since(&last),
+            careful: stats.careful_decisions != last.careful_decisions,
+            peers_heard: peers_heard(agent, self.id, step),
+            frames_sent: stats.frames_sent.wrapping_sub(last.frames_sent),
+            frames_accepted: stats.frames_accepted.wrapping_sub(last.frames_accepted),
+            rejected: stats.rejected.since(&last.rejected),
+        };
+        self.record(&Record::Step(record));
+        self.last = *stats;
+    }
+
+    /// The mission is over for this process: the end record and its line.
+    pub fn end(
+        &mut self,
+        now_ms: u64,
+        cell: Option<Cell>,
+        autopilot: bool,
+        last_sent: Option<(Cell, bool)>,
+        stats: Stats,
+    ) {
+        match last_sent {
+            Some((c, confirmed)) => self.say(
+                Level::Info,
+                format_args!(
+                    "mission over; the autopilot keeps the last waypoint sent, cell ({}, {}){}",
+                    c.row,
+                    c.col,
+                    if confirmed {
+                        " (it confirmed it)"
+                    } else {
+                        " (not confirmed by the autopilot)"
+                    }
+                ),
+            ),
+            None if autopilot => self.say(
+                Level::Info,
+                format_args!("mission over; no waypoint was sent to the autopilot"),
+            ),
+            None => self.say(Level::Info, format_args!("mission over")),
+        }
+        self.record(&Record::End(End {
+            t_ms: now_ms,
+            cell: cell.map(|c| [c.row, c.col]),
+            last_waypoint: last_sent.map(|(c, _)| [c.row, c.col]),
+            confirmed: last_sent.is_some_and(|(_, c)| c),
+            stats,
+        }));
+    }
 }

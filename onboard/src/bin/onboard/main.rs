@@ -74,7 +74,17 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Frame(cmd) => frame::run(cmd),
         Command::Inspect { model } => model::inspect(&model),
-        Command::Run { config } => run::run(&config),
+        Command::Run { config } => {
+            log::init();
+            match run::run(&config) {
+                Ok(()) => Ok(()),
+                Err(message) => {
+                    // Through the logger: under systemd, with its priority.
+                    ::log::error!("onboard: {message}");
+                    return ExitCode::from(2);
+                }
+            }
+        }
         Command::VerifyModel {
             model,
             golden,

@@ -8,22 +8,22 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
+use log::{error, info, warn};
 use mavlink::dialects::ardupilotmega::MavSeverity;
-use onboard::boat::autopilot::operator::{DecisionSource, StepValues};
+use onboard::boat::autopilot::operator::StepValues;
 use onboard::boat::autopilot::{AutopilotState, MavlinkVessel};
 use onboard::boat::config::{self as boat_config, BoatConfig, LinkToml};
 use onboard::boat::epoch;
+use onboard::boat::event_log::{FORMAT, Start};
 use onboard::boat::map_file;
 use onboard::boat::model::Expectations;
-use onboard::core::agent::Stats;
 use onboard::core::agent::{Agent, AgentConfig};
-use onboard::core::fleet::PeerStatus;
 use onboard::core::pilot::Pilot;
 use onboard::core::ports::Radio;
 use onboard::core::world::Map;
 
 use super::BoatAgent;
-use super::log::log_events;
+use super::log::{Journal, peers_heard};
 
 /// This boot's epoch: durable in `epoch_file` before the first frame
 /// (`onboard::boat::epoch`), or the configured one without a file.
@@ -34,14 +34,14 @@ fn boot_epoch(cfg: &BoatConfig) -> Result<u16, String> {
     };
     let boot = epoch::boot(&mut epoch::Disk, path, cfg.epoch).map_err(|e| e.to_string())?;
     if boot.lost {
-        eprintln!(
-            "onboard: boat {id}: EPOCH FILE {} UNREADABLE (both copies): starting at the configured epoch {}; if this boat booted with a higher one, peers drop its frames until it passes it: raise `epoch` in boat.toml",
+        error!(
+            "boat {id}: EPOCH FILE {} UNREADABLE (both copies): starting at the configured epoch {}; if this boat booted with a higher one, peers drop its frames until it passes it: raise `epoch` in boat.toml",
             path.display(),
             boot.epoch
         );
     } else if boot.skipped {
-        eprintln!(
-            "onboard: boat {id}: one copy of the epoch file {} was missing or unreadable: epoch {} (one skipped, to be safe)",
+        warn!(
+            "boat {id}: one copy of the epoch file {} was missing or unreadable: epoch {} (one skipped, to be safe)",
             path.display(),
             boot.epoch
         );
@@ -80,8 +80,8 @@ pub fn run(config: &Path) -> Result<(), String> {
                 cfg.fallback,
             );
             if let Some(e) = error {
-                eprintln!(
-                    "onboard: boat {id}: MODEL REFUSED, patrolling on the {} fallback: {e}",
+                error!(
+                    "boat {id}: MODEL REFUSED, patrolling on the {} fallback: {e}",
                     cfg.fallback.name()
                 );
                 if let Some(v) = autopilot.as_mut() {
@@ -92,8 +92,8 @@ pub fn run(config: &Path) -> Result<(), String> {
             (pilot, onboard::boat::model::short_fingerprint(path))
         }
         None => {
-            eprintln!(
-                "onboard: boat {id}: no model configured, patrolling on the {} fallback",
+            warn!(
+                "boat {id}: no model configured, patrolling on the {} fallback",
                 cfg.fallback.name()
             );
             (Pilot::fallback_only(cfg.fallback), [0; 4])
@@ -101,8 +101,8 @@ pub fn run(config: &Path) -> Result<(), String> {
     };
     let pilot = match cfg.planner {
         Some(p) => {
-            eprintln!(
-                "onboard: boat {id}: the fleet planner decides ({} iterations, {} steps ahead, capped at {} ms)",
+            info!(
+                "boat {id}: the fleet planner decides ({} iterations, {} steps ahead, capped at {} ms)",
                 p.config.iterations, p.config.horizon, p.wall_ms
             );
             pilot.with_planner(p.config, p.seed)
@@ -129,11 +129,31 @@ pub fn run(config: &Path) -> Result<(), String> {
     };
     let agent = Agent::new(agent_config, map.clone(), pilot, scratch, cfg.mission_steps)
         .map_err(|e| format!("boat {id}: {e}"))?;
+    let start = Start {
+        wall_ms: wall_ms(),
+        format: FORMAT,
+        version: env!("CARGO_PKG_VERSION").into(),
+        boat: id,
+        fleet_size: cfg.fleet_size,
+        mission_steps: cfg.mission_steps,
+        t0_ms: cfg.timing.t0_ms,
+        step_ms: cfg.timing.step_ms,
+        epoch,
+        map_rows: u8::try_from(map.rows()).unwrap_or(u8::MAX),
+        map_cols: u8::try_from(map.cols()).unwrap_or(u8::MAX),
+        cell_size_m: map.cell_size_m(),
+        map_fingerprint: hex::encode(map.short_fingerprint()),
+        model: cfg.model.as_ref().map(|_| hex::encode(fingerprint)),
+        fallback: cfg.fallback.name().into(),
+        planner: cfg.planner.is_some(),
+        join: cfg.join,
+    };
+    let journal = Journal::open(map.clone(), cfg.event_log.as_deref(), start)?;
     let radio_settings = cfg.radio;
     match (&cfg.link, autopilot) {
         #[cfg(feature = "sim-hub")]
         (LinkToml::SimHub { hub }, autopilot) => {
-            super::sim_hub::run(agent, hub, &cfg, epoch, autopilot)
+            super::sim_hub::run(agent, journal, hub, &cfg, epoch, autopilot)
         }
         #[cfg(not(feature = "sim-hub"))]
         (LinkToml::SimHub { .. }, _) => Err(
@@ -142,12 +162,12 @@ pub fn run(config: &Path) -> Result<(), String> {
         (_, None) => Err("autopilot: a real link needs an [autopilot]".into()),
         (LinkToml::Udp { bind, peers }, Some(vessel)) => {
             let radio = onboard::boat::links::UdpRadio::open(bind, peers)?;
-            run_realtime(agent, radio, vessel, &cfg)
+            run_realtime(agent, journal, radio, vessel, &cfg)
         }
         (LinkToml::UartModem { device, baud }, Some(vessel)) => {
             let settings = radio_settings.ok_or("radio: missing")?;
             let radio = onboard::boat::links::open_uart_modem(device, *baud, &settings)?;
-            run_realtime(agent, radio, vessel, &cfg)
+            run_realtime(agent, journal, radio, vessel, &cfg)
         }
         (
             LinkToml::Sx126x {
@@ -166,7 +186,7 @@ pub fn run(config: &Path) -> Result<(), String> {
                 [*busy_line, *dio1_line, *reset_line],
                 settings,
             )?;
-            run_realtime(agent, radio, vessel, &cfg)
+            run_realtime(agent, journal, radio, vessel, &cfg)
         }
     }
 }
@@ -177,20 +197,6 @@ fn wall_ms() -> u64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map_or(0, |d| d.as_millis() as u64)
-}
-
-/// Who decided between two readings of the agent's counters.
-fn decision_source(before: &Stats, after: &Stats) -> DecisionSource {
-    let grew = |f: fn(&Stats) -> u32| f(after) != f(before);
-    if grew(|s| s.planner_decisions) {
-        DecisionSource::Planner
-    } else if grew(|s| s.network_decisions) {
-        DecisionSource::Network
-    } else if grew(|s| s.fallback_decisions) {
-        DecisionSource::Fallback
-    } else {
-        DecisionSource::None
-    }
 }
 
 /// How often the real-time loop looks at the radio and the autopilot.
@@ -223,6 +229,7 @@ impl Counters for onboard::boat::links::LinuxSx126x {
 /// until the mission ends.
 fn run_realtime(
     mut agent: BoatAgent,
+    mut journal: Journal,
     mut radio: impl Radio + Counters,
     mut vessel: MavlinkVessel,
     cfg: &BoatConfig,
@@ -240,7 +247,7 @@ fn run_realtime(
         ));
     }
     if cfg.join || now > t.t0_ms + t.step_ms {
-        eprintln!("onboard: boat {id}: joining the mission under way at {now} ms");
+        info!("boat {id}: joining the mission under way at {now} ms");
         agent.join_at(now);
     }
     let step_of = |now: u64| now.saturating_sub(t.t0_ms) / t.step_ms.max(1);
@@ -253,14 +260,14 @@ fn run_realtime(
         // searching `wall_ms` after it began.
         let cap = now.saturating_add(cfg.planner.map_or(u64::MAX, |p| p.wall_ms));
         let next = agent.poll_timed(now, &mut radio, &mut vessel, &mut || wall_ms() > cap);
-        log_events(id, now, &mut agent, &mut vessel);
+        journal.after_poll(now, &mut agent, Some(&mut vessel));
         // Once a step: the radio's counters, and a dead radio said aloud.
         if step_of(now) != logged_step {
             let s = *agent.stats();
             let failed = s.transmit_errors.wrapping_sub(last.transmit_errors);
             if s.frames_sent == last.frames_sent && failed > 0 {
-                eprintln!(
-                    "onboard: boat {id}: RADIO NOT TRANSMITTING: no frame went out in step {logged_step}, {failed} refused or failed"
+                error!(
+                    "boat {id}: RADIO NOT TRANSMITTING: no frame went out in step {logged_step}, {failed} refused or failed"
                 );
                 let text = format!("LP{id} radio not transmitting");
                 vessel
@@ -268,20 +275,16 @@ fn run_realtime(
                     .say(now, MavSeverity::MAV_SEVERITY_ERROR, &text);
             }
             let step = u32::try_from(logged_step).unwrap_or(u32::MAX);
-            let peers_heard = (0..usize::from(cfg.fleet_size))
-                .filter(|&b| b != usize::from(id))
-                .filter(|&b| agent.view().status(b, step) == PeerStatus::Fresh)
-                .count();
             let values = StepValues {
                 step,
-                peers_heard: u8::try_from(peers_heard).unwrap_or(u8::MAX),
-                source: decision_source(&last, &s),
+                peers_heard: peers_heard(&agent, id, step),
+                source: s.source_since(&last),
             };
             for (name, value) in values.named() {
                 vessel.state.tell(name, value);
             }
-            eprintln!(
-                "onboard: boat {id}: step {logged_step}: radio {}; agent sent {} frames, {failed} transmit errors, {} receive errors, accepted {} frames",
+            info!(
+                "boat {id}: step {logged_step}: radio {}; agent sent {} frames, {failed} transmit errors, {} receive errors, accepted {} frames",
                 radio.counters(),
                 s.frames_sent.wrapping_sub(last.frames_sent),
                 s.receive_errors.wrapping_sub(last.receive_errors),
@@ -291,21 +294,9 @@ fn run_realtime(
             last = s;
         }
         if next.is_none() {
-            match vessel.state.last_sent() {
-                Some((c, confirmed)) => eprintln!(
-                    "onboard: boat {id}: mission over; the autopilot keeps the last waypoint sent, cell ({}, {}){}",
-                    c.row,
-                    c.col,
-                    if confirmed {
-                        " (it confirmed it)"
-                    } else {
-                        " (not confirmed by the autopilot)"
-                    }
-                ),
-                None => eprintln!(
-                    "onboard: boat {id}: mission over; no waypoint was sent to the autopilot"
-                ),
-            }
+            let cell = vessel.state.position(now);
+            let last_sent = vessel.state.last_sent();
+            journal.end(now, cell, true, last_sent, *agent.stats());
             return Ok(());
         }
         std::thread::sleep(TICK);

@@ -16,7 +16,7 @@ use onboard::core::ports::{Charge, ErrorType, Radio, Vessel};
 use onboard::protocol::{Cell, MAX_FRAME_LEN};
 
 use super::BoatAgent;
-use super::log::{agent_events, log_events};
+use super::log::Journal;
 
 /// How long the boat waits for its hub before giving up.
 const HUB_TIMEOUT: Duration = Duration::from_secs(30);
@@ -75,6 +75,7 @@ impl Vessel for HubVessel {
 /// The agent in lock-step with the hub at `hub`, until it says Stop.
 pub fn run(
     mut agent: BoatAgent,
+    mut journal: Journal,
     hub: &str,
     cfg: &BoatConfig,
     epoch: u16,
@@ -104,6 +105,8 @@ pub fn run(
     send(&BoatMessage::Ready { boat_id: id, epoch })?;
     let mut buf = vec![0u8; 65_536];
     let mut joined = !cfg.join;
+    // The hub's clock at its last poll (the end record's time).
+    let mut last_ms = 0;
     loop {
         let n = socket
             .recv(&mut buf)
@@ -111,14 +114,27 @@ pub fn run(
         let message: HubMessage = match serde_json::from_slice(&buf[..n]) {
             Ok(m) => m,
             Err(e) => {
-                eprintln!("onboard: boat {id}: ignoring a malformed hub datagram: {e}");
+                log::warn!("boat {id}: ignoring a malformed hub datagram: {e}");
                 continue;
             }
         };
         let poll = match message {
-            HubMessage::Stop => return Ok(()),
+            HubMessage::Stop { cell } => {
+                let now = last_ms;
+                let (cell, last_sent) = match autopilot.as_mut() {
+                    Some(v) => {
+                        // The autopilot's last report came before Stop.
+                        v.service(now);
+                        (v.state.position(now), v.state.last_sent())
+                    }
+                    None => (cell.map(|[r, c]| Cell::new(r, c)), None),
+                };
+                journal.end(now, cell, autopilot.is_some(), last_sent, *agent.stats());
+                return Ok(());
+            }
             HubMessage::Poll(p) => p,
         };
+        last_ms = poll.now_ms;
         if !joined {
             agent.join_at(poll.now_ms);
             joined = true;
@@ -139,7 +155,7 @@ pub fn run(
                 v.service(poll.now_ms);
                 let next_ms = agent.poll(poll.now_ms, &mut radio, v);
                 let sent = v.state.stats.commands_sent > before;
-                let events = log_events(id, poll.now_ms, &mut agent, v);
+                let events = journal.after_poll(poll.now_ms, &mut agent, Some(v));
                 (next_ms, v.state.waypoint().filter(|_| sent), events)
             }
             None => {
@@ -152,7 +168,8 @@ pub fn run(
                     command: None,
                 };
                 let next_ms = agent.poll(poll.now_ms, &mut radio, &mut vessel);
-                (next_ms, vessel.command, agent_events(id, &mut agent))
+                let events = journal.after_poll(poll.now_ms, &mut agent, None);
+                (next_ms, vessel.command, events)
             }
         };
         let (plan, marks) = agent.last_decision();

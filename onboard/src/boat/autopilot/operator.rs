@@ -12,7 +12,7 @@ use mavlink::dialects::ardupilotmega::MavSeverity;
 use protocol::RadioHealth;
 
 use super::state::{AutopilotEvent, Helm};
-use crate::core::agent::Event;
+use crate::core::agent::{DecisionSource, Event};
 
 /// An operator line: severity and text.
 pub type Notice = (MavSeverity, String);
@@ -105,7 +105,7 @@ pub fn agent_notice(boat: u8, e: &Event) -> Option<Notice> {
         Event::HelloMismatch { peer, what } => notice(
             MAV_SEVERITY_ERROR,
             boat,
-            format_args!("boat {peer} runs another {what:?}"),
+            format_args!("boat {peer} runs another {what}"),
         ),
         Event::PeerSuspect { peer, .. } => notice(
             MAV_SEVERITY_WARNING,
@@ -161,20 +161,6 @@ pub struct StepValues {
     pub peers_heard: u8,
     /// Who decided the last step.
     pub source: DecisionSource,
-}
-
-/// Who decided a step, as the ground station's `LP_SRC` value.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(i32)]
-pub enum DecisionSource {
-    /// No decision yet.
-    None = 0,
-    /// The fallback rule (no model, a refused model, a failed network).
-    Fallback = 1,
-    /// The network.
-    Network = 2,
-    /// The fleet planner.
-    Planner = 3,
 }
 
 impl StepValues {

@@ -23,7 +23,8 @@ use crate::core::world::geo::{CellTracker, GeoFrame};
 pub const SETTLE_HEARTBEATS: u8 = 2;
 
 /// Who has the helm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Helm {
     /// No autopilot of ours heard since boot.
     NotHeard,
@@ -37,8 +38,10 @@ pub enum Helm {
     Guided,
 }
 
-/// Something the operator should read in the log.
-#[derive(Debug, Clone, PartialEq)]
+/// Something the operator should read in the log (in the event log, as
+/// `{"helm": {"from": "guided", "to": "lost"}}` and so on).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum AutopilotEvent {
     /// Our autopilot, the first time it is heard.
     Found { system: u8, component: u8 },

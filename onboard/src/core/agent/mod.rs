@@ -23,7 +23,7 @@ mod report;
 mod timing;
 
 pub use config::{AgentConfig, ConfigError};
-pub use report::{Event, HelloField, Rejected, Stats};
+pub use report::{DecisionSource, Event, HelloField, Rejected, Stats};
 pub use timing::Timing;
 
 use protocol::{
@@ -260,6 +260,12 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
     pub fn last_decision(&self) -> (&[Move], &[BoatMark]) {
         let n = self.view.fleet_size();
         (&self.last_moves[..n], &self.last_marks[..n])
+    }
+
+    /// The step under way (the next to decide); the mission's length once
+    /// every step is decided.
+    pub fn step(&self) -> u32 {
+        self.step
     }
 
     /// Whether the mission is over for this boat (all steps, or dead).

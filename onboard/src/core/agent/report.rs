@@ -45,6 +45,27 @@ impl Rejected {
         self.foreign + self.malformed + self.no_context + self.own + self.uncooperative
     }
 
+    /// The rejections counted since `before` (counters wrap).
+    ///
+    /// ```
+    /// use onboard::core::agent::Rejected;
+    /// let before = Rejected { bad_mic: 2, ..Rejected::default() };
+    /// let after = Rejected { bad_mic: 5, stale: 1, ..Rejected::default() };
+    /// assert_eq!(after.since(&before), Rejected { bad_mic: 3, stale: 1, ..Rejected::default() });
+    /// ```
+    pub fn since(&self, before: &Rejected) -> Rejected {
+        Rejected {
+            bad_mic: self.bad_mic.wrapping_sub(before.bad_mic),
+            replayed: self.replayed.wrapping_sub(before.replayed),
+            stale: self.stale.wrapping_sub(before.stale),
+            foreign: self.foreign.wrapping_sub(before.foreign),
+            malformed: self.malformed.wrapping_sub(before.malformed),
+            no_context: self.no_context.wrapping_sub(before.no_context),
+            own: self.own.wrapping_sub(before.own),
+            uncooperative: self.uncooperative.wrapping_sub(before.uncooperative),
+        }
+    }
+
     pub(super) fn count(&mut self, e: WireError) {
         match e {
             WireError::DecodeBadMic => self.bad_mic += 1,
@@ -88,8 +109,62 @@ pub struct Stats {
     pub planner_timeouts: u32,
 }
 
+/// Counts summed (a review adds the steps' counts; saturating).
+impl core::ops::AddAssign for Rejected {
+    fn add_assign(&mut self, x: Rejected) {
+        self.bad_mic = self.bad_mic.saturating_add(x.bad_mic);
+        self.replayed = self.replayed.saturating_add(x.replayed);
+        self.stale = self.stale.saturating_add(x.stale);
+        self.foreign = self.foreign.saturating_add(x.foreign);
+        self.malformed = self.malformed.saturating_add(x.malformed);
+        self.no_context = self.no_context.saturating_add(x.no_context);
+        self.own = self.own.saturating_add(x.own);
+        self.uncooperative = self.uncooperative.saturating_add(x.uncooperative);
+    }
+}
+
+impl Stats {
+    /// Who decided between `before` and these counters (the last decision
+    /// when several were made).
+    pub fn source_since(&self, before: &Stats) -> DecisionSource {
+        if self.planner_decisions != before.planner_decisions {
+            DecisionSource::Planner
+        } else if self.network_decisions != before.network_decisions {
+            DecisionSource::Network
+        } else if self.fallback_decisions != before.fallback_decisions {
+            DecisionSource::Fallback
+        } else {
+            DecisionSource::None
+        }
+    }
+}
+
+/// Who decided a step (the ground station's `LP_SRC` value).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "std",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
+#[repr(i32)]
+pub enum DecisionSource {
+    /// No decision yet.
+    None = 0,
+    /// The fallback rule (no model, a refused model, a failed network).
+    Fallback = 1,
+    /// The network.
+    Network = 2,
+    /// The fleet planner.
+    Planner = 3,
+}
+
 /// Something the boat must log.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "std",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(tag = "event", rename_all = "snake_case")
+)]
 pub enum Event {
     /// The network failed on a step; the fallback decided it.
     NetworkFailed {
@@ -152,9 +227,81 @@ pub enum Event {
 
 /// The field of a Hello that did not match.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "std",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum HelloField {
     ProtocolVersion,
     Fleet,
     Model,
     Map,
+}
+
+impl core::fmt::Display for HelloField {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            HelloField::ProtocolVersion => "protocol version",
+            HelloField::Fleet => "fleet",
+            HelloField::Model => "model",
+            HelloField::Map => "map",
+        })
+    }
+}
+
+/// The sentence a boat's log carries for the event.
+impl core::fmt::Display for Event {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            Event::NetworkFailed { step } => {
+                write!(f, "step {step}: the network failed; the fallback decided")
+            }
+            Event::HelloMismatch { peer, what } => write!(
+                f,
+                "boat {peer} announces another {what}: its frames are not used"
+            ),
+            Event::PeerSuspect { peer, step } => write!(
+                f,
+                "step {step}: boat {peer} silent: suspect, avoiding the cells it may reach"
+            ),
+            Event::PeerPresumedDead { peer, step } => {
+                write!(f, "step {step}: boat {peer} presumed dead")
+            }
+            Event::PeerRadio { peer, step, radio } => {
+                let health = match radio {
+                    RadioHealth::Ok => "ok",
+                    RadioHealth::Degraded => "degraded",
+                    RadioHealth::Failing => "failing",
+                };
+                write!(f, "step {step}: boat {peer} reports its radio {health}")
+            }
+            Event::PeerFarewell { peer, step } => {
+                write!(f, "step {step}: boat {peer} said farewell")
+            }
+            Event::BatteryEmpty { step } => write!(
+                f,
+                "step {step}: BATTERY EMPTY: farewell sent, this boat stops"
+            ),
+            Event::PlannerTimedOut { step } => write!(
+                f,
+                "step {step}: the planner hit its wall-clock cap: its warm start decided, carefully"
+            ),
+            Event::NoFix { step } => write!(
+                f,
+                "step {step}: no position fix: deciding from the last one"
+            ),
+            Event::SendFailed { step } => write!(
+                f,
+                "step {step}: a frame could not be sealed (epoch exhausted?)"
+            ),
+            Event::Radio { step, kind } => write!(f, "step {step}: radio: {kind}"),
+            Event::Helm { step, kind } => {
+                write!(
+                    f,
+                    "step {step}: the vessel did not take the waypoint: {kind}"
+                )
+            }
+        }
+    }
 }
