@@ -132,3 +132,87 @@ fn evaluate_runs_an_exported_model_with_tract_and_refuses_a_mismatched_one() {
         String::from_utf8_lossy(&out.stderr).contains("model commands 2 boats, the fleet has 3")
     );
 }
+
+/// A process mission with `--out`, then `review` of the event logs its
+/// boats wrote: the same maps, byte for byte, and the same reward and μ.
+#[test]
+fn review_of_a_missions_event_logs_draws_the_missions_maps() {
+    let dir = std::env::temp_dir().join(format!("lakepatrol-cli-review-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (mission, reviewed) = (dir.join("mission"), dir.join("review"));
+    let out = sim(&[
+        "mission",
+        "--runner",
+        "processes",
+        "--policy",
+        "greedy",
+        "--channel",
+        "loss:0.2",
+        "--seed",
+        "5",
+        "--out",
+        mission.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let logs: Vec<String> = (0..3)
+        .map(|i| {
+            let p = mission.join("boats").join(format!("boat{i}.events.jsonl"));
+            p.to_str().unwrap().to_string()
+        })
+        .collect();
+    let mut args = vec!["review", "--out", reviewed.to_str().unwrap()];
+    args.extend(logs.iter().map(String::as_str).rev());
+    let out = sim(&args);
+    let summary = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        summary.starts_with("review: 3 boats, 30 steps, from 3 event logs"),
+        "{summary}"
+    );
+    for svg in ["idleness.svg", "visits.svg"] {
+        assert_eq!(
+            std::fs::read(mission.join(svg)).unwrap(),
+            std::fs::read(reviewed.join(svg)).unwrap(),
+            "{svg}"
+        );
+    }
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(mission.join("mission.json")).unwrap()).unwrap();
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(reviewed.join("review.json")).unwrap()).unwrap();
+    assert_eq!(m["reward"], r["reward"]);
+    assert_eq!(m["mu"], r["mu"]);
+    assert_eq!(m["trajectories"], r["trajectories"]);
+
+    // Refused by name: another map, the same boat twice, a broken line.
+    let out = sim(&["review", "--map", "ypacarai_58x38", &logs[0]]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("boat0.events.jsonl: written on a 14×10 map"),
+        "{err}"
+    );
+    let out = sim(&["review", &logs[1], &logs[1]]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("two logs of boat 1"), "{err}");
+    let broken = dir.join("broken.jsonl");
+    let mut text = std::fs::read_to_string(&logs[2]).unwrap();
+    text.insert_str(text.find('\n').unwrap() + 1, "{\"kind\":\"step\"}\n");
+    std::fs::write(&broken, text).unwrap();
+    let out = sim(&["review", broken.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("broken.jsonl: line 2: not an event record"),
+        "{err}"
+    );
+}
