@@ -29,6 +29,9 @@ pub struct EpisodeResult {
     pub illegal: u32,
     pub failures: u32,
     pub deaths: u32,
+    /// The step each boat's battery ended, if it did.
+    #[serde(skip)]
+    pub died_at: Vec<Option<u32>>,
     /// Cells of each boat, from deploy to the end.
     #[serde(skip)]
     pub trajectories: Vec<Vec<Cell>>,
@@ -85,6 +88,7 @@ pub fn run_episode(
         illegal: 0,
         failures: 0,
         deaths: 0,
+        died_at: vec![None; n],
         trajectories: env.boats().iter().map(|b| vec![b.cell]).collect(),
         final_idleness: Vec::new(),
         final_visits: Vec::new(),
@@ -99,6 +103,9 @@ pub fn run_episode(
             r.failures += u32::from(e.failed);
             r.illegal += u32::from(e.illegal);
             r.deaths += u32::from(e.died);
+            if e.died {
+                r.died_at[i] = Some(env.t());
+            }
             match e.collision {
                 Some(CollisionKind::SameTarget) => r.same_target += 1,
                 Some(CollisionKind::Swap) => r.swaps += 1,

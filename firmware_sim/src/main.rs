@@ -343,8 +343,28 @@ fn evaluate(args: EvaluateArgs) -> Result<(), String> {
         println!("{}", report.table_row());
     }
     if let Some(dir) = args.plot {
-        let written = plot::write_episode(&dir, &map, max_w, &report.best)
+        let best = &report.best;
+        let caption = plot::Caption {
+            map: name.clone(),
+            policy: report.policy.clone(),
+            seed: Some(best.seed),
+            died_at: best.died_at.clone(),
+        };
+        let mut written = plot::write_episode(&dir, &map, &caption, max_w, best)
             .map_err(|e| format!("--plot: {e}"))?;
+        let title = format!(
+            "{} on {}: the best of {} episodes (episode {}, R {:.2})",
+            report.policy, name, report.episodes, best.index, best.reward
+        );
+        let summary = format!(
+            "{}\n{}\n",
+            eval::EvalReport::TABLE_HEADER,
+            report.table_row()
+        );
+        written.push(
+            plot::write_index(&dir, &title, &summary, &written)
+                .map_err(|e| format!("--plot {}: {e}", dir.display()))?,
+        );
         for p in written {
             eprintln!("wrote {}", p.display());
         }
@@ -421,9 +441,9 @@ fn rollout(args: RolloutArgs) -> Result<(), String> {
 }
 
 /// The map of a mission (loaded once per command).
-fn fleet_map(fleet: &FleetArgs) -> Result<Arc<onboard::core::world::Map>, String> {
+fn fleet_map(fleet: &FleetArgs) -> Result<(Arc<onboard::core::world::Map>, String), String> {
     let file = firmware_sim::maps::load(&fleet.map).map_err(|e| e.to_string())?;
-    Ok(Arc::from(file.map))
+    Ok((Arc::from(file.map), file.name))
 }
 
 fn mission_spec(fleet: &FleetArgs, channel: &str, seed: u64) -> Result<MissionSpec, String> {
@@ -530,7 +550,7 @@ fn parse_restart(text: &str) -> Result<(usize, u32), String> {
 
 fn run_mission(args: MissionArgs) -> Result<(), String> {
     let mut spec = mission_spec(&args.fleet, &args.channel, args.seed)?;
-    let map = fleet_map(&args.fleet)?;
+    let (map, map_name) = fleet_map(&args.fleet)?;
     spec.progress = !args.json;
     let restart = args.restart.as_deref().map(parse_restart).transpose()?;
     let autopilot = parse_autopilot(&args.autopilot, args.autopilot_outage.as_deref())?;
@@ -555,15 +575,30 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
         let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
         let path = dir.join("mission.json");
         std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))?;
-        let written = plot::write_maps(
+        let caption = plot::Caption {
+            map: map_name.clone(),
+            policy: report.policy.clone(),
+            seed: Some(report.seed),
+            died_at: report.boats.iter().map(|b| b.died_at).collect(),
+        };
+        let mut written = plot::write_maps(
             dir,
             &map,
+            &caption,
             spec.steps,
             &report.trajectories,
             &report.final_idleness,
             &report.final_visits,
         )
         .map_err(|e| format!("--out: {e}"))?;
+        let title = format!(
+            "Mission on {map_name}: {} boats, {}, seed {}",
+            report.agents, report.policy, report.seed
+        );
+        written.push(
+            plot::write_index(dir, &title, &report.summary(), &written)
+                .map_err(|e| format!("--out {}: {e}", dir.display()))?,
+        );
         eprintln!("wrote {}", path.display());
         for p in written {
             eprintln!("wrote {}", p.display());
@@ -586,15 +621,35 @@ fn run_review(args: ReviewArgs) -> Result<(), String> {
         let json = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
         let path = dir.join("review.json");
         std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))?;
-        let written = plot::write_maps(
+        let start = logs.iter().min_by_key(|l| l.boat).map(|l| &l.starts[0]);
+        let policy = start.map_or_else(String::new, |s| match &s.model {
+            Some(m) => format!("model {m}"),
+            None => format!("{} fallback", s.fallback),
+        });
+        let caption = plot::Caption {
+            map: file.name.clone(),
+            policy: policy.clone(),
+            seed: None,
+            died_at: r.boats.iter().map(|b| b.died_at).collect(),
+        };
+        let mut written = plot::write_maps(
             dir,
             &file.map,
+            &caption,
             r.steps,
             &r.trajectories,
             &r.final_idleness,
             &r.final_visits,
         )
         .map_err(|e| format!("--out: {e}"))?;
+        let title = format!(
+            "Mission on {} from its event logs: {} boats, {policy}",
+            file.name, r.agents
+        );
+        written.push(
+            plot::write_index(dir, &title, &r.summary(), &written)
+                .map_err(|e| format!("--out {}: {e}", dir.display()))?,
+        );
         eprintln!("wrote {}", path.display());
         for p in written {
             eprintln!("wrote {}", p.display());
@@ -608,7 +663,7 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
     if args.burst {
         kinds.push(LossKind::Burst);
     }
-    let map = fleet_map(&args.fleet)?;
+    let (map, map_name) = fleet_map(&args.fleet)?;
     // Sweeps run on the hub's positions (the MAVLink path does not change
     // a mission: tests/mission.rs).
     let result = sweep::run(&kinds, &args.losses, args.seeds, |channel, seed| {
@@ -626,7 +681,12 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
     let csv_path = args.out.join("sweep.csv");
     std::fs::write(&csv_path, result.csv()).map_err(|e| format!("{}: {e}", csv_path.display()))?;
     let svg = args.out.join("retention.svg");
-    plot::write_retention(&svg, &result.series()).map_err(|e| format!("{}: {e}", svg.display()))?;
+    let what = format!(
+        "map {} · {} · {} boats · seeds 0..{} per point · reward / the same seed's perfect-channel reward",
+        map_name, args.fleet.policy, args.fleet.agents, args.seeds
+    );
+    plot::write_retention(&svg, &what, &result.series())
+        .map_err(|e| format!("{}: {e}", svg.display()))?;
     eprintln!("wrote {} and {}", csv_path.display(), svg.display());
     Ok(())
 }

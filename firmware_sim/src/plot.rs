@@ -1,5 +1,7 @@
 //! Pictures of an episode as SVG (the paper's Fig. 16): the final idleness
-//! map and the visit-frequency map, each with every boat's trajectory.
+//! map and the visit-frequency map, each with every boat's trajectory, a
+//! title (map, policy, seed), a legend, a colour scale with its unit and
+//! a distance bar; `index.html` gathers a mission's pictures and summary.
 
 use std::path::{Path, PathBuf};
 
@@ -10,8 +12,12 @@ use protocol::Cell;
 
 use crate::eval::EpisodeResult;
 
-const CELL_PX: i32 = 36;
 const LAND: RGBColor = RGBColor(153, 102, 51);
+/// The title band above the map, the panel right of it (scale and
+/// legend), and the band below it (the distance bar).
+const TITLE_PX: i32 = 52;
+const PANEL_PX: i32 = 250;
+const FOOT_PX: i32 = 34;
 
 fn rgb(c: [f32; 3]) -> RGBColor {
     RGBColor(
@@ -31,71 +37,215 @@ fn shade(x: f32) -> RGBColor {
     )
 }
 
-fn centre(c: Cell) -> (i32, i32) {
-    (
-        i32::from(c.col) * CELL_PX + CELL_PX / 2,
-        i32::from(c.row) * CELL_PX + CELL_PX / 2,
-    )
+/// What a map picture shows, for its title, legend and scale.
+#[derive(Debug, Clone)]
+pub struct Caption {
+    /// The map's name (its folder).
+    pub map: String,
+    pub policy: String,
+    /// The episode's seed (`None`: a mission at sea).
+    pub seed: Option<u64>,
+    /// The step each boat's battery ended, if it did.
+    pub died_at: Vec<Option<u32>>,
+}
+
+/// One picture: its title, the colour scale's label and its top value.
+struct Layer<'a> {
+    title: &'a str,
+    unit: String,
+    max: u32,
+    values: &'a [f32],
+}
+
+/// Pixels per cell: 36, smaller for large maps (the map ≤ about 720 px).
+fn cell_px(map: &Map) -> i32 {
+    let longest = map.rows().max(map.cols()).max(1) as i32;
+    (720 / longest).clamp(8, 36)
+}
+
+fn font(size: u32) -> TextStyle<'static> {
+    ("sans-serif", size).into_font().color(&BLACK)
 }
 
 fn draw(
     path: &Path,
     map: &Map,
-    values: &[f32],
+    caption: &Caption,
+    layer: &Layer<'_>,
     trajectories: &[Vec<Cell>],
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let size = (
-        (map.cols() as i32 * CELL_PX) as u32,
-        (map.rows() as i32 * CELL_PX) as u32,
-    );
+    let px = cell_px(map);
+    let (w, h) = (map.cols() as i32 * px, map.rows() as i32 * px);
+    let size = ((w + PANEL_PX) as u32, (h + TITLE_PX + FOOT_PX) as u32);
     let root = SVGBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE)?;
-    for (i, &value) in values.iter().enumerate().take(map.len()) {
+    root.draw(&Text::new(layer.title.to_string(), (8, 6), font(18)))?;
+    let boats = trajectories.len();
+    root.draw(&Text::new(
+        format!(
+            "map {} · {}{} · {boats} boat{} · cell {} m",
+            caption.map,
+            caption.policy,
+            caption
+                .seed
+                .map_or(String::new(), |s| format!(" · seed {s}")),
+            if boats == 1 { "" } else { "s" },
+            map.cell_size_m()
+        ),
+        (8, 30),
+        font(13),
+    ))?;
+    let centre = |c: Cell| {
+        (
+            i32::from(c.col) * px + px / 2,
+            TITLE_PX + i32::from(c.row) * px + px / 2,
+        )
+    };
+    for (i, &value) in layer.values.iter().enumerate().take(map.len()) {
         let c = map.cell(i);
-        let (x, y) = (i32::from(c.col) * CELL_PX, i32::from(c.row) * CELL_PX);
+        let (x, y) = (i32::from(c.col) * px, TITLE_PX + i32::from(c.row) * px);
         let colour = if map.is_water_index(i) {
             shade(value)
         } else {
             LAND
         };
+        root.draw(&Rectangle::new([(x, y), (x + px, y + px)], colour.filled()))?;
         root.draw(&Rectangle::new(
-            [(x, y), (x + CELL_PX, y + CELL_PX)],
-            colour.filled(),
-        ))?;
-        root.draw(&Rectangle::new(
-            [(x, y), (x + CELL_PX, y + CELL_PX)],
+            [(x, y), (x + px, y + px)],
             RGBColor(200, 200, 200).stroke_width(1),
         ))?;
     }
+    let mark = (px / 6).max(3);
     for (id, cells) in trajectories.iter().enumerate() {
         let colour = rgb(AGENT_COLOURS[id % AGENT_COLOURS.len()]);
         let points: Vec<(i32, i32)> = cells.iter().map(|&c| centre(c)).collect();
         root.draw(&PathElement::new(points.clone(), colour.stroke_width(3)))?;
         if let (Some(&start), Some(&end)) = (points.first(), points.last()) {
-            root.draw(&Circle::new(start, 6, colour.filled()))?;
+            root.draw(&Circle::new(start, mark, colour.filled()))?;
             root.draw(&Rectangle::new(
-                [(end.0 - 5, end.1 - 5), (end.0 + 5, end.1 + 5)],
+                [(end.0 - mark, end.1 - mark), (end.0 + mark, end.1 + mark)],
                 colour.stroke_width(3),
             ))?;
         }
+        let died = caption.died_at.get(id).copied().flatten();
+        if let Some(&(x, y)) = died.and_then(|d| points.get(d as usize)) {
+            let k = mark + 2;
+            for (a, b) in [
+                ((x - k, y - k), (x + k, y + k)),
+                ((x - k, y + k), (x + k, y - k)),
+            ] {
+                root.draw(&PathElement::new(vec![a, b], BLACK.stroke_width(3)))?;
+            }
+        }
     }
+    // The colour scale: a vertical bar from 0 (top) to max, with its unit.
+    let (sx, sy, sh) = (w + 16, TITLE_PX + 22, 120);
+    root.draw(&Text::new(
+        layer.unit.clone(),
+        (w + 12, TITLE_PX + 2),
+        font(12),
+    ))?;
+    for k in 0..sh {
+        let x = k as f32 / (sh - 1) as f32;
+        root.draw(&Rectangle::new(
+            [(sx, sy + k), (sx + 18, sy + k + 1)],
+            shade(x).filled(),
+        ))?;
+    }
+    root.draw(&Rectangle::new(
+        [(sx, sy), (sx + 18, sy + sh)],
+        BLACK.stroke_width(1),
+    ))?;
+    let top = layer.max.max(1);
+    for value in [0, top / 2, top] {
+        let frac = value as f32 / top as f32;
+        let y = sy + (frac * (sh - 1) as f32) as i32;
+        root.draw(&PathElement::new(vec![(sx + 18, y), (sx + 23, y)], BLACK))?;
+        root.draw(&Text::new(value.to_string(), (sx + 27, y - 6), font(12)))?;
+    }
+    // The legend: each boat's colour, the markers, land.
+    let mut y = sy + sh + 18;
+    for id in 0..boats {
+        let colour = rgb(AGENT_COLOURS[id % AGENT_COLOURS.len()]);
+        root.draw(&PathElement::new(
+            vec![(sx, y + 6), (sx + 22, y + 6)],
+            colour.stroke_width(3),
+        ))?;
+        let died = caption.died_at.get(id).copied().flatten();
+        let label = match died {
+            Some(d) => format!("boat {id} (battery empty, step {d})"),
+            None => format!("boat {id}"),
+        };
+        root.draw(&Text::new(label, (sx + 28, y), font(12)))?;
+        y += 18;
+    }
+    let grey = RGBColor(90, 90, 90);
+    root.draw(&Circle::new((sx + 11, y + 6), 4, grey.filled()))?;
+    root.draw(&Text::new("start", (sx + 28, y), font(12)))?;
+    y += 18;
+    root.draw(&Rectangle::new(
+        [(sx + 7, y + 2), (sx + 15, y + 10)],
+        grey.stroke_width(2),
+    ))?;
+    root.draw(&Text::new("end", (sx + 28, y), font(12)))?;
+    y += 18;
+    for (a, b) in [
+        ((sx + 6, y + 1), (sx + 16, y + 11)),
+        ((sx + 6, y + 11), (sx + 16, y + 1)),
+    ] {
+        root.draw(&PathElement::new(vec![a, b], BLACK.stroke_width(2)))?;
+    }
+    root.draw(&Text::new("battery empty", (sx + 28, y), font(12)))?;
+    y += 18;
+    root.draw(&Rectangle::new(
+        [(sx + 4, y), (sx + 18, y + 12)],
+        LAND.filled(),
+    ))?;
+    root.draw(&Text::new("land", (sx + 28, y), font(12)))?;
+    // The distance bar: one cell, and the cells of about a fifth of the map.
+    let cells = (map.cols() / 5).max(1) as i32;
+    let (bx, by) = (8, TITLE_PX + h + 12);
+    root.draw(&PathElement::new(
+        vec![(bx, by), (bx + cells * px, by)],
+        BLACK.stroke_width(3),
+    ))?;
+    for x in [bx, bx + cells * px] {
+        root.draw(&PathElement::new(
+            vec![(x, by - 5), (x, by + 5)],
+            BLACK.stroke_width(2),
+        ))?;
+    }
+    let metres = f64::from(map.cell_size_m()) * f64::from(cells);
+    let distance = if metres >= 1000.0 {
+        format!("{:.1} km ({cells} cells)", metres / 1000.0)
+    } else {
+        format!("{metres:.0} m ({cells} cells)")
+    };
+    root.draw(&Text::new(
+        distance,
+        (bx + cells * px + 10, by - 7),
+        font(12),
+    ))?;
     root.present()?;
     Ok(())
 }
 
 /// Writes `idleness.svg` (final W / max W, white = just sampled) and
 /// `visits.svg` (visits / most visits) for `episode` into `dir`, with every
-/// boat's trajectory (a dot at its start, a square at its end). Returns the
-/// paths written.
+/// boat's trajectory (a dot at its start, a square at its end, a cross
+/// where its battery ended), a title, a legend, a colour scale and a
+/// distance bar. Returns the paths written.
 pub fn write_episode(
     dir: &Path,
     map: &Map,
+    caption: &Caption,
     max_idleness: u32,
     episode: &EpisodeResult,
 ) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
     write_maps(
         dir,
         map,
+        caption,
         max_idleness,
         &episode.trajectories,
         &episode.final_idleness,
@@ -108,40 +258,102 @@ pub fn write_episode(
 pub fn write_maps(
     dir: &Path,
     map: &Map,
+    caption: &Caption,
     max_idleness: u32,
     trajectories: &[Vec<Cell>],
     final_idleness: &[u32],
     final_visits: &[u8],
 ) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
     std::fs::create_dir_all(dir)?;
+    let max_w = max_idleness.max(1);
     let idleness: Vec<f32> = final_idleness
         .iter()
-        .map(|&w| w as f32 / max_idleness.max(1) as f32)
+        .map(|&w| w as f32 / max_w as f32)
         .collect();
     let most = final_visits.iter().copied().max().unwrap_or(1).max(1);
     let visits: Vec<f32> = final_visits
         .iter()
         .map(|&v| f32::from(v) / f32::from(most))
         .collect();
+    let layers = [
+        (
+            "idleness.svg",
+            Layer {
+                title: "Idleness at the end of the mission",
+                unit: "W: steps since sampled".into(),
+                max: max_w,
+                values: &idleness,
+            },
+        ),
+        (
+            "visits.svg",
+            Layer {
+                title: "Samples per cell over the mission",
+                unit: "visits".into(),
+                max: u32::from(most),
+                values: &visits,
+            },
+        ),
+    ];
     let mut written = Vec::new();
-    for (name, values) in [("idleness.svg", &idleness), ("visits.svg", &visits)] {
+    for (name, layer) in &layers {
         let path = dir.join(name);
-        draw(&path, map, values, trajectories)?;
+        draw(&path, map, caption, layer, trajectories)?;
         written.push(path);
     }
     Ok(written)
 }
 
+/// Writes `index.html` into `dir`: `title`, the pictures (file names in
+/// `dir`) and the `summary` table as printed, so an operator opens one file
+/// after a mission. Returns its path.
+pub fn write_index(
+    dir: &Path,
+    title: &str,
+    summary: &str,
+    pictures: &[PathBuf],
+) -> std::io::Result<PathBuf> {
+    let escape = |s: &str| {
+        s.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+            .replace('"', "&quot;")
+    };
+    let mut html = format!(
+        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{t}</title>\n\
+         <style>body{{font-family:sans-serif;margin:1.5em}} pre{{background:#f4f4f4;padding:1em;overflow-x:auto}} img{{max-width:100%;margin:0.5em 0}}</style>\n\
+         </head>\n<body>\n<h1>{t}</h1>\n<h2>Summary</h2>\n<pre>{s}</pre>\n",
+        t = escape(title),
+        s = escape(summary)
+    );
+    for p in pictures {
+        if let Some(name) = p.file_name().and_then(|n| n.to_str()) {
+            html += &format!(
+                "<figure><img src=\"{n}\" alt=\"{n}\"><figcaption>{n}</figcaption></figure>\n",
+                n = escape(name)
+            );
+        }
+    }
+    html += "</body>\n</html>\n";
+    let path = dir.join("index.html");
+    std::fs::write(&path, html)?;
+    Ok(path)
+}
+
 /// A line chart of reward retention (reward / perfect-channel reward)
 /// against the loss rate, one line per channel kind, into `path`.
+/// `what` names the runs (map, policy, boats, seeds) under the title.
 pub fn write_retention(
     path: &Path,
+    what: &str,
     series: &[(String, Vec<(f64, f64)>)],
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let root = SVGBackend::new(path, (720, 480)).into_drawing_area();
+    let root = SVGBackend::new(path, (720, 500)).into_drawing_area();
     root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("reward retention against loss", ("sans-serif", 20))
+    let (upper, lower) = root.split_vertically(472);
+    lower.draw(&Text::new(what.to_string(), (14, 6), font(12)))?;
+    let mut chart = ChartBuilder::on(&upper)
+        .caption("Reward retention against frame loss", ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(50)

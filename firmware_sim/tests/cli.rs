@@ -61,7 +61,7 @@ fn evaluate_json_is_one_object_with_the_table_3_fields() {
 }
 
 #[test]
-fn evaluate_plot_writes_the_two_maps_of_the_best_episode() {
+fn evaluate_plot_writes_the_two_maps_of_the_best_episode_readable_alone() {
     let dir = std::env::temp_dir().join(format!("lakepatrol-plot-{}", std::process::id()));
     let out = sim(&[
         "evaluate",
@@ -69,6 +69,7 @@ fn evaluate_plot_writes_the_two_maps_of_the_best_episode() {
         "3",
         "--policy",
         "greedy",
+        "--battery",
         "--episodes",
         "3",
         "--plot",
@@ -79,13 +80,74 @@ fn evaluate_plot_writes_the_two_maps_of_the_best_episode() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    for name in ["idleness.svg", "visits.svg"] {
+    let table = String::from_utf8_lossy(&out.stdout);
+    for (name, title, unit, top) in [
+        (
+            "idleness.svg",
+            "Idleness at the end of the mission",
+            "W: steps since sampled",
+            "30",
+        ),
+        (
+            "visits.svg",
+            "Samples per cell over the mission",
+            "visits",
+            "",
+        ),
+    ] {
         let svg = std::fs::read_to_string(dir.join(name)).unwrap();
         assert!(svg.starts_with("<svg"));
-        // 140 cells drawn, and three trajectories.
+        // 140 cells drawn, and three trajectories (the only lines of more
+        // than two points: the legend's and markers' have two).
         assert!(svg.matches("<rect").count() >= 280);
-        assert_eq!(svg.matches("<polyline").count(), 3, "{name}");
+        let trajectories = svg
+            .split("<polyline")
+            .skip(1)
+            .filter(|l| {
+                l.split("points=\"")
+                    .nth(1)
+                    .and_then(|p| p.split('"').next())
+                    .is_some_and(|p| p.split_whitespace().count() > 2)
+            })
+            .count();
+        assert_eq!(trajectories, 3, "{name}");
+        // Readable alone: the title and what it is of, the colour scale's
+        // unit and top, the legend, the distance bar.
+        let text = |t: &str| {
+            svg.contains(&format!(">{t}</text>")) || svg.contains(&format!(">\n{t}\n</text>"))
+        };
+        for t in [
+            title,
+            unit,
+            "boat 0",
+            "boat 1",
+            "start",
+            "end",
+            "battery empty",
+            "land",
+            "2.2 km (2 cells)",
+        ] {
+            assert!(svg.contains(t), "{name}: no {t:?}");
+        }
+        assert!(
+            svg.contains("map ypacarai_14x10 · greedy · seed "),
+            "{name}"
+        );
+        assert!(svg.contains(" · 3 boats · cell 1100 m"), "{name}");
+        // Batteries on, 30 steps: the boat with the least charge dies.
+        assert!(svg.contains("(battery empty, step "), "{name}");
+        if !top.is_empty() {
+            assert!(text(top), "{name}: scale top {top}");
+        }
     }
+    // One page for the operator: the summary table and both pictures.
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(html.starts_with("<!doctype html>"), "{html}");
+    let row = table.lines().last().unwrap();
+    assert!(html.contains(row), "{html}");
+    assert!(
+        html.contains(r#"<img src="idleness.svg""#) && html.contains(r#"<img src="visits.svg""#)
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }
 
@@ -177,13 +239,27 @@ fn review_of_a_missions_event_logs_draws_the_missions_maps() {
         summary.starts_with("review: 3 boats, 30 steps, from 3 event logs"),
         "{summary}"
     );
+    // The drawing is the same, element for element (the captions differ:
+    // a log knows no seed, and names the fallback as such).
+    let drawing = |path: std::path::PathBuf| -> Vec<String> {
+        std::fs::read_to_string(path)
+            .unwrap()
+            .lines()
+            .filter(|l| {
+                ["<rect", "<polyline", "<circle"]
+                    .iter()
+                    .any(|e| l.starts_with(e))
+            })
+            .map(str::to_string)
+            .collect()
+    };
     for svg in ["idleness.svg", "visits.svg"] {
-        assert_eq!(
-            std::fs::read(mission.join(svg)).unwrap(),
-            std::fs::read(reviewed.join(svg)).unwrap(),
-            "{svg}"
-        );
+        let (a, b) = (drawing(mission.join(svg)), drawing(reviewed.join(svg)));
+        assert!(a.len() > 280, "{svg}");
+        assert_eq!(a, b, "{svg}");
     }
+    let index = std::fs::read_to_string(reviewed.join("index.html")).unwrap();
+    assert!(index.contains("from its event logs") && index.contains(r#"<img src="visits.svg""#));
     let m: serde_json::Value =
         serde_json::from_slice(&std::fs::read(mission.join("mission.json")).unwrap()).unwrap();
     let r: serde_json::Value =

@@ -119,6 +119,11 @@ def test_smoke_train_export_and_onnxruntime_reproduces_the_golden_vectors(tmp_pa
     for name in ["episodes.csv", "eval.csv", "learning_curve.png", "summary.json", "config.json", "best.pt"]:
         assert (run / name).exists(), name
     assert len((run / "episodes.csv").read_text().splitlines()) == 1 + cfg.episodes
+    # The curve says what it is of without the run folder beside it.
+    from trainer_export.train import learning_curve_title
+    title = learning_curve_title(run)
+    assert title.startswith(f"{algorithm.upper()} learning curve · N = {cfg.agents} · map ypacarai_14x10 · seed "), title
+    assert f"{trunk} trunk" in title, title
     model, gold = export_policy(result.net, tmp_path / "models", "smoke", MAP, cfg.agents, result.summary)
 
     m = onnx.load(str(model))

@@ -404,6 +404,22 @@ def train(cfg: TrainConfig) -> TrainResult:
     return TrainResult(net=net, summary=summary)
 
 
+def learning_curve_title(run: Path) -> str:
+    """What a learning curve is of, from the run's ``config.json``: the
+    method, fleet size, map, seed, batteries and trunk."""
+    path = run / "config.json"
+    if not path.exists():
+        return f"learning curve of {run.name}"
+    c = json.loads(path.read_text())
+    parts = [f"{str(c.get('algorithm', '?')).upper()} learning curve", f"N = {c.get('agents', '?')}",
+             f"map {Path(str(c.get('map_dir', '?'))).name}", f"seed {c.get('seed', '?')}"]
+    if c.get("trunk"):
+        parts.append(f"{c['trunk']} trunk")
+    if c.get("batteries"):
+        parts.append("batteries")
+    return " · ".join(parts)
+
+
 def plot_learning_curve(run: Path) -> None:
     """``learning_curve.png``: per-episode reward, its 100-episode mean, and
     the periodic greedy evaluations (the paper's Fig. 12)."""
@@ -431,8 +447,9 @@ def plot_learning_curve(run: Path) -> None:
     if evals:
         ax.plot([int(e["episode"]) for e in evals], [float(e["r_mean"]) for e in evals], "o-", color="C3",
                 label="greedy evaluation (100 episodes)")
+    ax.set_title(learning_curve_title(run), fontsize=10)
     ax.set_xlabel("episode")
-    ax.set_ylabel("accumulated reward R")
+    ax.set_ylabel("accumulated reward R (eq. 7)")
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
