@@ -5,7 +5,8 @@
 //! with the `missions` feature, the LoRa channel's missions of real agents
 //! ([`mission`], [`loopback`] with the ArduPilot stand-in [`autopilot_sim`])
 //! and the loss sweep ([`sweep`]). [`maps`] finds the repository's maps;
-//! [`review`] draws a mission from its boats' event logs.
+//! [`review`] draws a mission from its boats' event logs; [`lake_import`]
+//! makes a map folder from a GIS outline.
 
 #[cfg(feature = "missions")]
 pub mod autopilot_sim;
@@ -15,6 +16,7 @@ pub mod channel;
 pub mod compare;
 pub mod env;
 pub mod eval;
+pub mod lake_import;
 #[cfg(feature = "missions")]
 pub mod loopback;
 pub mod maps;

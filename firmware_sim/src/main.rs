@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use clap::{Args, Parser, Subcommand};
 use firmware_sim::channel::ChannelSpec;
@@ -46,10 +46,48 @@ enum Command {
     Mission(MissionArgs),
     /// Missions over loss rates × seeds: a CSV and a retention plot.
     Sweep(SweepArgs),
+    /// Map folders: `map import` makes one from a GIS outline.
+    #[command(subcommand)]
+    Map(MapCommand),
     /// A mission from its boats' event logs (`event_log` in boat.toml):
     /// the summary, and with --out review.json and the same SVG maps as
     /// `mission --out`.
     Review(ReviewArgs),
+}
+
+#[derive(Subcommand)]
+enum MapCommand {
+    /// A map folder (mask.csv, importance.csv, map.toml with [geo]) from a
+    /// lake outline: GeoJSON Polygon or MultiPolygon, WGS84, islands as holes.
+    Import(ImportArgs),
+}
+
+#[derive(Args)]
+struct ImportArgs {
+    /// The outline, GeoJSON (a geometry, feature or feature collection).
+    #[arg(long)]
+    outline: PathBuf,
+    /// The cell size in metres.
+    #[arg(long)]
+    cell_size_m: f64,
+    /// The map folder to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// The map's name (default: the folder's).
+    #[arg(long)]
+    name: Option<String>,
+    /// Sample points, CSV `lat,lon,value` a line: interpolated (inverse
+    /// distance squared) and normalised to [0, 1]; default uniform.
+    #[arg(long)]
+    importance: Option<PathBuf>,
+    /// Deploy points `LAT,LON;LAT,LON;…`, each snapped to the nearest water
+    /// cell; default up to eight shore cells spread around the lake.
+    #[arg(long)]
+    deploy: Option<String>,
+    /// The grid's north-west corner `LAT,LON` (to line up with another
+    /// survey); default the outline's north-west corner.
+    #[arg(long)]
+    origin: Option<String>,
 }
 
 #[derive(Args)]
@@ -607,6 +645,79 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
     Ok(())
 }
 
+fn run_import(args: ImportArgs) -> Result<(), String> {
+    use firmware_sim::lake_import;
+    let started = Instant::now();
+    let text = std::fs::read_to_string(&args.outline)
+        .map_err(|e| format!("--outline {}: {e}", args.outline.display()))?;
+    let outline = lake_import::outline_from_geojson(&text)
+        .map_err(|e| format!("{}: {e}", args.outline.display()))?;
+    let importance = match &args.importance {
+        None => None,
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| format!("--importance {}: {e}", p.display()))?;
+            Some(lake_import::points_csv(&text).map_err(|e| format!("{}: {e}", p.display()))?)
+        }
+    };
+    let lat_lon = |flag: &str, pair: &str| -> Result<(f64, f64), String> {
+        pair.split_once(',')
+            .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)))
+            .filter(|&(a, b): &(f64, f64)| a.is_finite() && b.is_finite())
+            .ok_or_else(|| format!("{flag} {pair:?}: expected LAT,LON in degrees"))
+    };
+    let deploy = args
+        .deploy
+        .as_deref()
+        .map(|text| {
+            text.split(';')
+                .map(|pair| lat_lon("--deploy", pair))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .transpose()?;
+    let origin = args
+        .origin
+        .as_deref()
+        .map(|pair| lat_lon("--origin", pair))
+        .transpose()?;
+    let name = args.name.clone().unwrap_or_else(|| {
+        args.out
+            .file_name()
+            .map_or("lake".into(), |n| n.to_string_lossy().into_owned())
+    });
+    let spec = lake_import::ImportSpec {
+        name,
+        cell_size_m: args.cell_size_m,
+        importance,
+        deploy,
+        origin,
+    };
+    let lake = lake_import::rasterize(&outline, &spec)
+        .map_err(|e| format!("{}: {e}", args.outline.display()))?;
+    let written = lake_import::write(&args.out, &lake)?;
+    println!(
+        "imported {}: {}×{} cells of {} m, {} water ({:.2} km²), deploy {}, origin [{:.6}, {:.6}], in {:.2} s",
+        lake.name,
+        lake.rows,
+        lake.cols,
+        lake.cell_size_m,
+        lake.water_cells(),
+        lake_import::water_area_km2(&lake),
+        lake.deploy
+            .iter()
+            .map(|c| format!("({}, {})", c.row, c.col))
+            .collect::<Vec<_>>()
+            .join(" "),
+        lake.frame.origin_lat,
+        lake.frame.origin_lon,
+        started.elapsed().as_secs_f64()
+    );
+    for p in written {
+        eprintln!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
 fn run_review(args: ReviewArgs) -> Result<(), String> {
     let file = firmware_sim::maps::load(&args.map).map_err(|e| e.to_string())?;
     let logs = args
@@ -701,6 +812,7 @@ fn main() -> ExitCode {
         Command::Mission(args) => run_mission(args),
         Command::Sweep(args) => run_sweep(args),
         Command::Review(args) => run_review(args),
+        Command::Map(MapCommand::Import(args)) => run_import(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
