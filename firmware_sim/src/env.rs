@@ -14,7 +14,9 @@ use std::fmt;
 use std::sync::Arc;
 
 use onboard::core::capacity::MAX_BOATS;
-use onboard::core::world::observation::{View, observation_len, write_observation};
+use onboard::core::world::observation::{
+    View, observation_len, paint_boats, paint_cell, write_background,
+};
 use onboard::core::world::step::{self, Boat, StepOutcome};
 use onboard::core::world::{BoatMark, Map, VisitState};
 use protocol::{Cell, Move};
@@ -143,6 +145,13 @@ pub struct Env {
     t: u32,
     boats: Vec<Boat>,
     visits: VisitState,
+    /// The observation without its boats, kept up to date by `reset` and
+    /// `step`: a cell's colour changes only while its W grows (sampled in
+    /// the last max W steps, listed in `changing`) or when it is sampled;
+    /// every other cell keeps its colour, so a step repaints a few cells,
+    /// not the map.
+    background: Vec<f32>,
+    changing: Vec<usize>,
 }
 
 impl fmt::Debug for Env {
@@ -165,6 +174,8 @@ impl Env {
             rng: Pcg64Mcg::seed_from_u64(seed),
             t: 0,
             boats: Vec::new(),
+            background: Vec::new(),
+            changing: Vec::new(),
         };
         env.reset(seed);
         Ok(env)
@@ -220,6 +231,35 @@ impl Env {
                 self.visits.visit(i, 0);
             }
         }
+        self.background.resize(observation_len(&self.map), 0.0);
+        // The length is the map's: this cannot fail.
+        let _ = write_background(&self.map, &self.visits, 0, &mut self.background);
+        self.changing.clear();
+        self.note_samples();
+    }
+
+    /// Adds the cells sampled at this step to `changing`.
+    fn note_samples(&mut self) {
+        for b in &self.boats {
+            if let Some(i) = self.map.index(b.cell)
+                && self.visits.last_visit(i) == Some(self.t)
+                && !self.changing.contains(&i)
+            {
+                self.changing.push(i);
+            }
+        }
+    }
+
+    /// Repaints the cells whose colour changed this step, and forgets those
+    /// whose W reached max W (constant until sampled again).
+    fn repaint(&mut self) {
+        self.note_samples();
+        let (map, visits, t) = (&self.map, &self.visits, self.t);
+        for &i in &self.changing {
+            paint_cell(map, visits, t, i, &mut self.background);
+        }
+        let max = visits.max_idleness();
+        self.changing.retain(|&i| visits.idleness(i, t) < max);
     }
 
     /// Replaces the random stream that draws the move failures from here
@@ -270,16 +310,17 @@ impl Env {
 
     /// Writes the current observation for `view` into `out`.
     pub fn observe(&self, view: View, out: &mut [f32]) {
-        let marks = self.marks();
-        let written = write_observation(
-            &self.map,
-            &self.visits,
-            self.t,
-            &marks[..self.boats.len()],
-            view,
-            out,
+        debug_assert_eq!(
+            out.len(),
+            self.background.len(),
+            "observation buffer of the wrong length"
         );
-        debug_assert!(written.is_some(), "observation buffer of the wrong length");
+        if out.len() != self.background.len() {
+            return;
+        }
+        out.copy_from_slice(&self.background);
+        let marks = self.marks();
+        let _ = paint_boats(&self.map, &marks[..self.boats.len()], view, out);
     }
 
     /// Executes one joint move (one per boat, in boat order; `Stay` is
@@ -316,6 +357,7 @@ impl Env {
             events.failed = f;
         }
         self.t += 1;
+        self.repaint();
         Ok(out)
     }
 }

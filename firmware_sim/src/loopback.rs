@@ -370,14 +370,22 @@ pub fn run_processes(
         .collect();
     let t = spec.timing;
     let mut autopilots = Vec::new();
+    // Where the map lies on Earth: its own `[geo]` (an imported or surveyed
+    // lake), else the simulator's origin, written into each boat.toml.
+    let map_geo = onboard::boat::map_file::load(&loopback.map_dir)
+        .ok()
+        .and_then(|f| f.geo);
     if loopback.mavlink {
-        let frame = onboard::core::world::geo::GeoFrame::new(
-            SIM_ORIGIN[0],
-            SIM_ORIGIN[1],
-            0.0,
-            f64::from(map.cell_size_m()),
-        )
-        .ok_or("the simulator's geo origin is invalid")?;
+        let frame = match map_geo {
+            Some(g) => g,
+            None => onboard::core::world::geo::GeoFrame::new(
+                SIM_ORIGIN[0],
+                SIM_ORIGIN[1],
+                0.0,
+                f64::from(map.cell_size_m()),
+            )
+            .ok_or("the simulator's geo origin is invalid")?,
+        };
         for _ in 0..n {
             autopilots.push(SimAutopilot::bind(frame)?);
         }
@@ -404,7 +412,7 @@ pub fn run_processes(
                 target_system: Some(1),
                 ..AutopilotToml::default()
             }),
-            geo: loopback.mavlink.then_some(GeoToml {
+            geo: (loopback.mavlink && map_geo.is_none()).then_some(GeoToml {
                 origin: SIM_ORIGIN,
                 rotation_deg: 0.0,
             }),

@@ -384,6 +384,23 @@ mod loopback {
     }
 
     #[test]
+    fn an_imported_lake_flies_over_mavlink_on_its_own_frame() {
+        // trefoil_lake's map.toml has its [geo]: the boats and their
+        // autopilots take the map's frame, not the simulator's origin.
+        let map = common::load_map("trefoil_lake");
+        let spec = MissionSpec::new(3, PolicySpec::Baseline(FallbackKind::Greedy), 2);
+        let mut lb = loopback("imported", None);
+        lb.map_dir = firmware_sim::maps::repo_maps_dir().join("trefoil_lake");
+        lb.mavlink = true;
+        let r = run_processes(map.clone(), &spec, &lb).unwrap();
+        let inprocess = run_inprocess(map.clone(), &spec).unwrap();
+        assert_eq!(r.trajectories, inprocess.trajectories);
+        assert_eq!(r.reward, inprocess.reward);
+        let toml = std::fs::read_to_string(lb.workdir.join("boat0.toml")).unwrap();
+        assert!(!toml.contains("[geo]"), "{toml}");
+    }
+
+    #[test]
     fn a_silent_autopilot_makes_the_boat_hold_and_it_resumes() {
         let map = map14();
         let mut spec = MissionSpec::new(3, model("ddql_n3"), 0);

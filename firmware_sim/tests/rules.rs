@@ -499,3 +499,70 @@ fn batch_decide_applies_the_core_conflict_rule_to_each_env() {
     }
     assert!(batch.decide(&scores[..5], &mut codes).is_err());
 }
+
+/// The environment keeps its image step by step, repainting only the cells
+/// whose colour changed; at every step of every episode it is the image
+/// the core paints from scratch (`write_observation`), bit for bit, for
+/// every view, fleet size, battery setting and map size.
+#[test]
+fn the_kept_image_is_the_image_painted_from_scratch() {
+    use onboard::core::world::observation::write_observation;
+    let maps = [
+        common::map14(),
+        Arc::from(
+            onboard::boat::map_file::load(
+                &firmware_sim::maps::repo_maps_dir().join("ypacarai_58x38"),
+            )
+            .unwrap()
+            .map,
+        ),
+    ];
+    for map in maps {
+        for agents in 1..=4usize {
+            for batteries in [false, true] {
+                let mut cfg = EnvConfig::paper(agents);
+                cfg.batteries = batteries;
+                let mut env = Env::new(map.clone(), cfg, 7).unwrap();
+                let len = env.observation_len();
+                let (mut kept, mut fresh) = (vec![0.0f32; len], vec![0.0f32; len]);
+                for episode in 0..3u64 {
+                    env.reset(episode_seed(agents as u64, episode));
+                    let mut k = 0usize;
+                    loop {
+                        let views = std::iter::once(View::Shared).chain((0..agents).map(View::Ego));
+                        for view in views {
+                            env.observe(view, &mut kept);
+                            let marks = env.marks();
+                            write_observation(
+                                env.map(),
+                                env.visits(),
+                                env.t(),
+                                &marks[..agents],
+                                view,
+                                &mut fresh,
+                            )
+                            .unwrap();
+                            let same = kept
+                                .iter()
+                                .zip(&fresh)
+                                .all(|(a, b)| a.to_bits() == b.to_bits());
+                            assert!(
+                                same,
+                                "{agents} boats, batteries {batteries}, t {}, {view:?}",
+                                env.t()
+                            );
+                        }
+                        if env.done() {
+                            break;
+                        }
+                        let moves: Vec<Move> = (0..agents)
+                            .map(|i| Move::ACTIONS[(k * 7 + i * 3 + episode as usize) % 8])
+                            .collect();
+                        env.step(&moves).unwrap();
+                        k += 1;
+                    }
+                }
+            }
+        }
+    }
+}

@@ -96,35 +96,47 @@ pub fn observation_len(map: &Map) -> usize {
     CHANNELS * map.len()
 }
 
-/// Writes the image into `out` (length [`observation_len`]), channels first:
-/// `out[c * rows * cols + row * cols + col]`. Returns `None` (and writes
-/// nothing) if `out` has the wrong length.
-pub fn write_observation(
-    map: &Map,
-    visits: &VisitState,
-    t: u32,
-    boats: &[BoatMark],
-    view: View,
-    out: &mut [f32],
-) -> Option<()> {
+/// The colour of water cell `index` at step `t`: gray
+/// g = 1 − (W / max W) · clip(I, 0, 1), the same on the three planes.
+pub fn water_gray(map: &Map, visits: &VisitState, index: usize, t: u32) -> f32 {
+    let importance = visits.importance(map, index).clamp(0.0, 1.0);
+    1.0 - visits.idleness_fraction(index, t) * importance
+}
+
+/// Writes the image without its boats (land and water) into `out`
+/// (length [`observation_len`]); `None` (nothing written) on a wrong length.
+pub fn write_background(map: &Map, visits: &VisitState, t: u32, out: &mut [f32]) -> Option<()> {
     let plane = map.len();
     if out.len() != CHANNELS * plane {
         return None;
     }
-    let (r, rest) = out.split_at_mut(plane);
-    let (g, b) = rest.split_at_mut(plane);
     for i in 0..plane {
-        if map.is_water_index(i) {
-            let importance = visits.importance(map, i).clamp(0.0, 1.0);
-            let gray = 1.0 - visits.idleness_fraction(i, t) * importance;
-            r[i] = gray;
-            g[i] = gray;
-            b[i] = gray;
-        } else {
-            r[i] = LAND_COLOUR[0];
-            g[i] = LAND_COLOUR[1];
-            b[i] = LAND_COLOUR[2];
-        }
+        paint_cell(map, visits, t, i, out);
+    }
+    Some(())
+}
+
+/// Repaints cell `index` of a background image (`out` of
+/// [`observation_len`], checked by the caller).
+pub fn paint_cell(map: &Map, visits: &VisitState, t: u32, index: usize, out: &mut [f32]) {
+    let plane = map.len();
+    let colour = if map.is_water_index(index) {
+        let g = water_gray(map, visits, index, t);
+        [g, g, g]
+    } else {
+        LAND_COLOUR
+    };
+    for (k, v) in colour.into_iter().enumerate() {
+        out[k * plane + index] = v;
+    }
+}
+
+/// Paints the boats over a background image (`out` of
+/// [`observation_len`]), in id order; boats off the grid are skipped.
+pub fn paint_boats(map: &Map, boats: &[BoatMark], view: View, out: &mut [f32]) -> Option<()> {
+    let plane = map.len();
+    if out.len() != CHANNELS * plane {
+        return None;
     }
     for (id, boat) in boats.iter().enumerate() {
         let Some(i) = map.index(boat.cell) else {
@@ -139,9 +151,24 @@ pub fn write_observation(
                 View::Ego(_) => OTHER_BOAT_COLOUR,
             }
         };
-        r[i] = colour[0];
-        g[i] = colour[1];
-        b[i] = colour[2];
+        for (k, v) in colour.into_iter().enumerate() {
+            out[k * plane + i] = v;
+        }
     }
     Some(())
+}
+
+/// Writes the image into `out` (length [`observation_len`]), channels first:
+/// `out[c * rows * cols + row * cols + col]`. Returns `None` (and writes
+/// nothing) if `out` has the wrong length.
+pub fn write_observation(
+    map: &Map,
+    visits: &VisitState,
+    t: u32,
+    boats: &[BoatMark],
+    view: View,
+    out: &mut [f32],
+) -> Option<()> {
+    write_background(map, visits, t, out)?;
+    paint_boats(map, boats, view, out)
 }
