@@ -388,8 +388,6 @@ fn evaluate(args: EvaluateArgs) -> Result<(), String> {
             seed: Some(best.seed),
             died_at: best.died_at.clone(),
         };
-        let mut written = plot::write_episode(&dir, &map, &caption, max_w, best)
-            .map_err(|e| format!("--plot: {e}"))?;
         let title = format!(
             "{} on {}: the best of {} episodes (episode {}, R {:.2})",
             report.policy, name, report.episodes, best.index, best.reward
@@ -399,15 +397,25 @@ fn evaluate(args: EvaluateArgs) -> Result<(), String> {
             eval::EvalReport::TABLE_HEADER,
             report.table_row()
         );
-        written.push(
-            plot::write_index(&dir, &title, &summary, &written)
-                .map_err(|e| format!("--plot {}: {e}", dir.display()))?,
-        );
-        for p in written {
-            eprintln!("wrote {}", p.display());
-        }
+        let page = (title.as_str(), summary.as_str());
+        say_written(&plot::write_folder(
+            &dir,
+            None,
+            &map,
+            &caption,
+            max_w,
+            best.into(),
+            page,
+        )?);
     }
     Ok(())
+}
+
+/// Says each file written, on stderr.
+fn say_written(paths: &[std::path::PathBuf]) {
+    for p in paths {
+        eprintln!("wrote {}", p.display());
+    }
 }
 
 fn run_bench(args: BenchArgs) -> Result<(), String> {
@@ -609,38 +617,32 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
         print!("{}", report.summary());
     }
     if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
         let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
-        let path = dir.join("mission.json");
-        std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))?;
         let caption = plot::Caption {
             map: map_name.clone(),
             policy: report.policy.clone(),
             seed: Some(report.seed),
             died_at: report.boats.iter().map(|b| b.died_at).collect(),
         };
-        let mut written = plot::write_maps(
-            dir,
-            &map,
-            &caption,
-            spec.steps,
-            &report.trajectories,
-            &report.final_idleness,
-            &report.final_visits,
-        )
-        .map_err(|e| format!("--out: {e}"))?;
+        let maps = plot::Maps {
+            trajectories: &report.trajectories,
+            final_idleness: &report.final_idleness,
+            final_visits: &report.final_visits,
+        };
         let title = format!(
             "Mission on {map_name}: {} boats, {}, seed {}",
             report.agents, report.policy, report.seed
         );
-        written.push(
-            plot::write_index(dir, &title, &report.summary(), &written)
-                .map_err(|e| format!("--out {}: {e}", dir.display()))?,
-        );
-        eprintln!("wrote {}", path.display());
-        for p in written {
-            eprintln!("wrote {}", p.display());
-        }
+        let summary = report.summary();
+        say_written(&plot::write_folder(
+            dir,
+            Some(("mission.json", &json)),
+            &map,
+            &caption,
+            spec.steps,
+            maps,
+            (&title, &summary),
+        )?);
     }
     Ok(())
 }
@@ -728,10 +730,7 @@ fn run_review(args: ReviewArgs) -> Result<(), String> {
     let r = review::review(&file.map, &logs)?;
     print!("{}", r.summary());
     if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
         let json = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
-        let path = dir.join("review.json");
-        std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))?;
         let start = logs.iter().min_by_key(|l| l.boat).map(|l| &l.starts[0]);
         let policy = start.map_or_else(String::new, |s| match &s.model {
             Some(m) => format!("model {m}"),
@@ -743,28 +742,25 @@ fn run_review(args: ReviewArgs) -> Result<(), String> {
             seed: None,
             died_at: r.boats.iter().map(|b| b.died_at).collect(),
         };
-        let mut written = plot::write_maps(
-            dir,
-            &file.map,
-            &caption,
-            r.steps,
-            &r.trajectories,
-            &r.final_idleness,
-            &r.final_visits,
-        )
-        .map_err(|e| format!("--out: {e}"))?;
+        let maps = plot::Maps {
+            trajectories: &r.trajectories,
+            final_idleness: &r.final_idleness,
+            final_visits: &r.final_visits,
+        };
         let title = format!(
             "Mission on {} from its event logs: {} boats, {policy}",
             file.name, r.agents
         );
-        written.push(
-            plot::write_index(dir, &title, &r.summary(), &written)
-                .map_err(|e| format!("--out {}: {e}", dir.display()))?,
-        );
-        eprintln!("wrote {}", path.display());
-        for p in written {
-            eprintln!("wrote {}", p.display());
-        }
+        let summary = r.summary();
+        say_written(&plot::write_folder(
+            dir,
+            Some(("review.json", &json)),
+            &file.map,
+            &caption,
+            r.steps,
+            maps,
+            (&title, &summary),
+        )?);
     }
     Ok(())
 }

@@ -230,48 +230,47 @@ fn draw(
     Ok(())
 }
 
-/// Writes `idleness.svg` (final W / max W, white = just sampled) and
-/// `visits.svg` (visits / most visits) for `episode` into `dir`, with every
-/// boat's trajectory (a dot at its start, a square at its end, a cross
-/// where its battery ended), a title, a legend, a colour scale and a
-/// distance bar. Returns the paths written.
-pub fn write_episode(
-    dir: &Path,
-    map: &Map,
-    caption: &Caption,
-    max_idleness: u32,
-    episode: &EpisodeResult,
-) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
-    write_maps(
-        dir,
-        map,
-        caption,
-        max_idleness,
-        &episode.trajectories,
-        &episode.final_idleness,
-        &episode.final_visits,
-    )
+/// What the map pictures are drawn from: every boat's cells from deploy to
+/// the end, and the final idleness W and visit count per cell (row-major).
+#[derive(Debug, Clone, Copy)]
+pub struct Maps<'a> {
+    pub trajectories: &'a [Vec<Cell>],
+    pub final_idleness: &'a [u32],
+    pub final_visits: &'a [u8],
 }
 
-/// [`write_episode`] from its parts: trajectories, final idleness W and
-/// visit counts per cell (row-major).
+impl<'a> From<&'a EpisodeResult> for Maps<'a> {
+    fn from(e: &'a EpisodeResult) -> Self {
+        Maps {
+            trajectories: &e.trajectories,
+            final_idleness: &e.final_idleness,
+            final_visits: &e.final_visits,
+        }
+    }
+}
+
+/// Writes `idleness.svg` (final W / max W, white = just sampled) and
+/// `visits.svg` (visits / most visits) into `dir`, with every boat's
+/// trajectory (a dot at its start, a square at its end, a cross where its
+/// battery ended), a title, a legend, a colour scale and a distance bar.
+/// Returns the paths written.
 pub fn write_maps(
     dir: &Path,
     map: &Map,
     caption: &Caption,
     max_idleness: u32,
-    trajectories: &[Vec<Cell>],
-    final_idleness: &[u32],
-    final_visits: &[u8],
+    maps: Maps<'_>,
 ) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
     std::fs::create_dir_all(dir)?;
     let max_w = max_idleness.max(1);
-    let idleness: Vec<f32> = final_idleness
+    let idleness: Vec<f32> = maps
+        .final_idleness
         .iter()
         .map(|&w| w as f32 / max_w as f32)
         .collect();
-    let most = final_visits.iter().copied().max().unwrap_or(1).max(1);
-    let visits: Vec<f32> = final_visits
+    let most = maps.final_visits.iter().copied().max().unwrap_or(1).max(1);
+    let visits: Vec<f32> = maps
+        .final_visits
         .iter()
         .map(|&v| f32::from(v) / f32::from(most))
         .collect();
@@ -298,9 +297,37 @@ pub fn write_maps(
     let mut written = Vec::new();
     for (name, layer) in &layers {
         let path = dir.join(name);
-        draw(&path, map, caption, layer, trajectories)?;
+        draw(&path, map, caption, layer, maps.trajectories)?;
         written.push(path);
     }
+    Ok(written)
+}
+
+/// A results folder an operator opens after a mission: `json` (a file
+/// name and its text) if given, the two map pictures, and `index.html`
+/// with `title`, the `summary` and the pictures. Returns the paths
+/// written; errors name the folder.
+pub fn write_folder(
+    dir: &Path,
+    json: Option<(&str, &str)>,
+    map: &Map,
+    caption: &Caption,
+    max_idleness: u32,
+    maps: Maps<'_>,
+    (title, summary): (&str, &str),
+) -> Result<Vec<PathBuf>, String> {
+    let named = |e: &dyn std::fmt::Display| format!("{}: {e}", dir.display());
+    std::fs::create_dir_all(dir).map_err(|e| named(&e))?;
+    let mut written = Vec::new();
+    if let Some((name, text)) = json {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        written.push(path);
+    }
+    let pictures = write_maps(dir, map, caption, max_idleness, maps).map_err(|e| named(&e))?;
+    let index = write_index(dir, title, summary, &pictures).map_err(|e| named(&e))?;
+    written.extend(pictures);
+    written.push(index);
     Ok(written)
 }
 
