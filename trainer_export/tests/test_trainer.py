@@ -95,6 +95,19 @@ def test_binding_refuses_bad_input_with_a_reason():
         _env.map_info(str(REPO / "maps" / "nowhere"))
 
 
+def test_the_trainer_trains_and_exports_on_an_imported_lake(tmp_path):
+    """The binding loads any map folder: the imported example lake (12×11,
+    its own [geo]) trains, and the export is bound to that map."""
+    lake = str(REPO / "maps" / "trefoil_lake")
+    cfg = tiny(tmp_path, map_dir=lake, trunk="field", filters=8, conv_layers=2)
+    result = train(cfg)
+    model, _ = export_policy(result.net, tmp_path / "models", "lake", lake, cfg.agents, result.summary)
+    props = {p.key: p.value for p in onnx.load(str(model)).metadata_props}
+    assert (props["map_name"], props["grid_rows"], props["grid_cols"]) == ("trefoil_lake", "12", "11")
+    assert props["map_fingerprint"] == _env.map_info(lake)["fingerprint"]
+    assert props["map_fingerprint"] != _env.map_info(MAP)["fingerprint"]
+
+
 def test_training_is_deterministic_for_a_seed(tmp_path):
     a = train(tiny(tmp_path / "a", seed=3)).net.state_dict()
     b = train(tiny(tmp_path / "b", seed=3)).net.state_dict()
