@@ -1,5 +1,6 @@
 //! A lake of the user's own: an outline (GeoJSON Polygon or MultiPolygon,
-//! WGS84, holes for islands) and a cell size in metres to a map folder
+//! or an ESRI shapefile of polygons; WGS84, holes for islands) and a cell
+//! size in metres to a map folder
 //! (`mask.csv`, `importance.csv`, `map.toml` with its `[geo]` frame), the
 //! grid laid with `onboard`'s own [`GeoFrame`] (the one the boat steers
 //! by) and the result checked by the boat's own map loader.
@@ -72,6 +73,35 @@ pub fn outline_from_geojson(text: &str) -> Result<MultiPolygon<f64>, String> {
     }
     if polygons.is_empty() {
         return Err("no Polygon or MultiPolygon in the file".into());
+    }
+    Ok(MultiPolygon(polygons))
+}
+
+/// The outline of an ESRI shapefile (`.shp`, its `.shx` beside it):
+/// every polygon in it, as one MultiPolygon. Its `.prj`, if present, must
+/// be geographic WGS84 (EPSG:4326); a projected one is refused.
+pub fn outline_from_shapefile(path: &Path) -> Result<MultiPolygon<f64>, String> {
+    let prj = path.with_extension("prj");
+    if let Ok(text) = std::fs::read_to_string(&prj) {
+        let wgs84 = text.contains("WGS_1984") || text.contains("WGS 84") || text.contains("WGS84");
+        if text.trim_start().starts_with("PROJCS") || !wgs84 {
+            let head: String = text.chars().take(60).collect();
+            return Err(format!(
+                "{}: the coordinates are not WGS84 longitude/latitude ({head}…): reproject the layer to EPSG:4326",
+                prj.display()
+            ));
+        }
+    }
+    let shapes = shapefile::read_shapes_as::<_, shapefile::Polygon>(path)
+        .map_err(|e| format!("not a shapefile of polygons: {e}"))?;
+    let mut polygons = Vec::new();
+    for shape in shapes {
+        let m = MultiPolygon::<f64>::try_from(shape)
+            .map_err(|e| format!("a polygon of the shapefile: {e:?}"))?;
+        polygons.extend(m);
+    }
+    if polygons.is_empty() {
+        return Err("no polygon in the shapefile".into());
     }
     Ok(MultiPolygon(polygons))
 }

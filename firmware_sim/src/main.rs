@@ -64,7 +64,8 @@ enum MapCommand {
 
 #[derive(Args)]
 struct ImportArgs {
-    /// The outline, GeoJSON (a geometry, feature or feature collection).
+    /// The outline: GeoJSON (a geometry, feature or feature collection),
+    /// or an ESRI shapefile of polygons (FILE.shp, its .shx beside it).
     #[arg(long)]
     outline: PathBuf,
     /// The cell size in metres.
@@ -650,10 +651,18 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
 fn run_import(args: ImportArgs) -> Result<(), String> {
     use firmware_sim::lake_import;
     let started = Instant::now();
-    let text = std::fs::read_to_string(&args.outline)
-        .map_err(|e| format!("--outline {}: {e}", args.outline.display()))?;
-    let outline = lake_import::outline_from_geojson(&text)
-        .map_err(|e| format!("{}: {e}", args.outline.display()))?;
+    let shapefile = args
+        .outline
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("shp"));
+    let outline = if shapefile {
+        lake_import::outline_from_shapefile(&args.outline)
+    } else {
+        let text = std::fs::read_to_string(&args.outline)
+            .map_err(|e| format!("--outline {}: {e}", args.outline.display()))?;
+        lake_import::outline_from_geojson(&text)
+    }
+    .map_err(|e| format!("{}: {e}", args.outline.display()))?;
     let importance = match &args.importance {
         None => None,
         Some(p) => {

@@ -24,13 +24,21 @@ fn destination(lat: f64, lon: f64, bearing: f64, d: f64) -> (f64, f64) {
     (p2.to_degrees(), l2.to_degrees())
 }
 
-/// A ring of `r` metres around (lat, lon), GeoJSON `[lon, lat]` pairs.
-fn ring(lat: f64, lon: f64, r: f64) -> String {
-    let points: Vec<String> = (0..=720)
+/// A closed ring of `r` metres around (lat, lon), `(lon, lat)` points.
+fn ring_points(lat: f64, lon: f64, r: f64) -> Vec<(f64, f64)> {
+    (0..=720)
         .map(|k| {
             let (y, x) = destination(lat, lon, 2.0 * PI * f64::from(k % 720) / 720.0, r);
-            format!("[{x}, {y}]")
+            (x, y)
         })
+        .collect()
+}
+
+/// The same ring as GeoJSON `[lon, lat]` pairs.
+fn ring(lat: f64, lon: f64, r: f64) -> String {
+    let points: Vec<String> = ring_points(lat, lon, r)
+        .iter()
+        .map(|(x, y)| format!("[{x}, {y}]"))
         .collect();
     format!("[{}]", points.join(", "))
 }
@@ -109,6 +117,60 @@ fn an_island_is_land() {
         (n - expected).abs() <= crossed(5000.0, 500.0) + crossed(2000.0, 500.0),
         "{n} against {expected:.1}"
     );
+}
+
+#[test]
+fn a_shapefile_outline_is_the_same_lake_as_its_geojson() {
+    use shapefile::{Point as ShpPoint, Polygon, PolygonRing, ShapeWriter};
+    let (lat, lon) = (-25.3, -57.1);
+    let dir = std::env::temp_dir().join(format!("lakepatrol-shp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let shp = dir.join("lake.shp");
+    let points = |r: f64| -> Vec<ShpPoint> {
+        ring_points(lat, lon, r)
+            .into_iter()
+            .map(|(x, y)| ShpPoint::new(x, y))
+            .collect()
+    };
+    let shape = Polygon::with_rings(vec![
+        PolygonRing::Outer(points(5000.0)),
+        PolygonRing::Inner(points(2000.0)),
+    ]);
+    let mut writer = ShapeWriter::from_path(&shp).unwrap();
+    writer.write_shape(&shape).unwrap();
+    drop(writer);
+    let from_shp = lake_import::rasterize(
+        &lake_import::outline_from_shapefile(&shp).unwrap(),
+        &spec(500.0),
+    )
+    .unwrap();
+    let from_json = import(
+        &polygon(&[ring(lat, lon, 5000.0), ring(lat, lon, 2000.0)]),
+        &spec(500.0),
+    )
+    .unwrap();
+    assert_eq!(
+        (from_shp.rows, from_shp.cols),
+        (from_json.rows, from_json.cols)
+    );
+    assert_eq!(from_shp.water, from_json.water);
+    let centre = from_shp.frame.cell_at(lat, lon).unwrap();
+    assert!(
+        !from_shp.water[usize::from(centre.row) * from_shp.cols + usize::from(centre.col)],
+        "the island"
+    );
+    // A projected layer is refused, naming its .prj.
+    std::fs::write(
+        dir.join("lake.prj"),
+        r#"PROJCS["WGS_1984_UTM_Zone_21S",GEOGCS["GCS_WGS_1984"]]"#,
+    )
+    .unwrap();
+    let e = lake_import::outline_from_shapefile(&shp).unwrap_err();
+    assert!(
+        e.contains("lake.prj: the coordinates are not WGS84") && e.contains("EPSG:4326"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
