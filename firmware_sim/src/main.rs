@@ -609,26 +609,18 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
         restart,
         &autopilot,
     )?;
+    let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
-        );
+        println!("{json}");
     } else {
         print!("{}", report.summary());
     }
     if let Some(dir) = &args.out {
-        let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
         let caption = plot::Caption {
             map: map_name.clone(),
             policy: report.policy.clone(),
             seed: Some(report.seed),
             died_at: report.boats.iter().map(|b| b.died_at).collect(),
-        };
-        let maps = plot::Maps {
-            trajectories: &report.trajectories,
-            final_idleness: &report.final_idleness,
-            final_visits: &report.final_visits,
         };
         let title = format!(
             "Mission on {map_name}: {} boats, {}, seed {}",
@@ -641,7 +633,7 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
             &map,
             &caption,
             spec.steps,
-            maps,
+            (&report).into(),
             (&title, &summary),
         )?);
     }
@@ -751,11 +743,6 @@ fn run_review(args: ReviewArgs) -> Result<(), String> {
             seed: None,
             died_at: r.boats.iter().map(|b| b.died_at).collect(),
         };
-        let maps = plot::Maps {
-            trajectories: &r.trajectories,
-            final_idleness: &r.final_idleness,
-            final_visits: &r.final_visits,
-        };
         let title = format!(
             "Mission on {} from its event logs: {} boats, {policy}",
             file.name, r.agents
@@ -767,7 +754,7 @@ fn run_review(args: ReviewArgs) -> Result<(), String> {
             &file.map,
             &caption,
             r.steps,
-            maps,
+            (&r).into(),
             (&title, &summary),
         )?);
     }

@@ -329,6 +329,16 @@ fn boat_review(l: &BoatLog, reward: f32, steps: u32) -> BoatReview {
     r
 }
 
+impl<'a> From<&'a Review> for crate::plot::Maps<'a> {
+    fn from(r: &'a Review) -> Self {
+        crate::plot::Maps {
+            trajectories: &r.trajectories,
+            final_idleness: &r.final_idleness,
+            final_visits: &r.final_visits,
+        }
+    }
+}
+
 impl Review {
     /// The summary `firmware_sim review` prints.
     pub fn summary(&self) -> String {

@@ -69,6 +69,16 @@ pub struct MissionReport {
     pub final_visits: Vec<u8>,
 }
 
+impl<'a> From<&'a MissionReport> for crate::plot::Maps<'a> {
+    fn from(r: &'a MissionReport) -> Self {
+        crate::plot::Maps {
+            trajectories: &r.trajectories,
+            final_idleness: &r.final_idleness,
+            final_visits: &r.final_visits,
+        }
+    }
+}
+
 impl MissionReport {
     /// The summary `firmware_sim mission` prints: the mission, reward, μ,
     /// collisions by cause, the channel, and one line per boat.
