@@ -123,9 +123,11 @@ def test_training_is_deterministic_for_a_seed(tmp_path):
 
 
 @pytest.mark.parametrize("algorithm,trunk", [("ddql", "dense"), ("dueling", "dense"), ("idql", "dense"),
-                                             ("ddql", "field"), ("dueling", "field")])
+                                             ("ddql", "field"), ("dueling", "field"), ("ddql", "field-dilated")])
 def test_smoke_train_export_and_onnxruntime_reproduces_the_golden_vectors(tmp_path, algorithm, trunk):
-    extra = dict(filters=8, conv_layers=2) if trunk == "field" else {}
+    extra = dict(filters=8, conv_layers=2) if trunk.startswith("field") else {}
+    if trunk == "field-dilated":
+        trunk, extra["dilations"] = "field", "1,3"
     cfg = tiny(tmp_path, algorithm=algorithm, trunk=trunk, **extra)
     result = train(cfg)
     run = Path(cfg.run_dir)
@@ -422,6 +424,28 @@ def test_field_mask_is_its_defining_formula_on_any_image():
     assert not any(k.startswith("mask_") for k in net.state_dict())
 
 
+@pytest.mark.parametrize("dilations", [None, [1, 2, 4, 1]])
+def test_field_receptive_field_is_the_sum_of_the_dilations(dilations):
+    # Without the global context (zeroed here), a cell's Q-maps depend on
+    # the cells within Chebyshev distance sum(dilations) of it and on no
+    # other: a 3x3 convolution of dilation d reaches d cells.
+    torch.manual_seed(2)
+    net = FieldQNet(3, 14, 10, 1, _env.contract()["agent_colours"], filters=8, layers=4, dilations=dilations)
+    with torch.no_grad():
+        for context in net.field.context:
+            context.weight.zero_()
+            context.bias.zero_()
+    reach = sum(dilations) if dilations else 4
+    x = torch.rand(1, 3, 14, 10)
+    base = net.field(x)[0][0, :, 0, 0]
+    for r in range(14):
+        for c in range(10):
+            y = x.clone()
+            y[0, :, r, c] += 1.0
+            changed = not torch.allclose(net.field(y)[0][0, :, 0, 0], base, atol=0.0, rtol=0.0)
+            assert changed == (max(r, c) <= reach), (r, c, reach)
+
+
 def test_dueling_field_q_is_value_plus_mean_free_advantage():
     net = FieldQNet(3, 14, 10, 2, _env.contract()["agent_colours"], filters=8, layers=2, dueling=True)
     x = _painted(torch.rand(4, 1, 14, 10).expand(-1, 3, -1, -1), [(5, 5), (6, 2)])
@@ -436,6 +460,12 @@ def test_trunk_choice_is_checked(tmp_path):
         make_net(tiny(tmp_path, trunk="wide"), (3, 14, 10))
     with pytest.raises(ValueError, match="conv layers 0"):
         make_net(tiny(tmp_path, trunk="field", conv_layers=0), (3, 14, 10))
+    with pytest.raises(ValueError, match=r"dilations \[1, 2\]: expected 4 \(one per conv layer\)"):
+        make_net(tiny(tmp_path, trunk="field", conv_layers=4, dilations="1,2"), (3, 14, 10))
+    with pytest.raises(ValueError, match="dilations '1,x': expected whole numbers"):
+        make_net(tiny(tmp_path, trunk="field", conv_layers=2, dilations="1,x"), (3, 14, 10))
+    with pytest.raises(ValueError, match="dilations '1,2': for the 'field' trunk"):
+        make_net(tiny(tmp_path, trunk="dense", dilations="1,2"), (3, 14, 10))
 
 
 def test_binding_passes_evaluation_arguments_through_to_firmware_sim(tmp_path):

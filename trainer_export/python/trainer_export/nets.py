@@ -96,18 +96,26 @@ class IndependentQNets(nn.Module):
 
 
 class _ConvField(nn.Module):
-    """A fully convolutional trunk: ``layers`` 3x3 convolutions (padding 1,
-    ReLU), each after the first also fed the image-wide mean of its input
-    (global context: where the rest of the lake still waits), then a 1x1
-    convolution to ``outputs`` maps. Translation equivariant: what it learns
-    about one cell holds for every cell."""
+    """A fully convolutional trunk: ``layers`` 3x3 convolutions (ReLU,
+    padded to keep the grid), each after the first also fed the image-wide
+    mean of its input (global context: where the rest of the lake still
+    waits), then a 1x1 convolution to ``outputs`` maps. Translation
+    equivariant: what it learns about one cell holds for every cell.
+    ``dilations`` (one per layer, default all 1) widen what a cell sees:
+    the receptive field's radius is their sum (1, 2, 4, 1: 8 cells, against
+    4 undilated), so a boat's head can see water waiting across the lake."""
 
-    def __init__(self, channels: int, filters: int, layers: int, outputs: int):
+    def __init__(self, channels: int, filters: int, layers: int, outputs: int, dilations=None):
         super().__init__()
         if layers < 1:
             raise ValueError(f"conv layers {layers}: expected at least 1")
-        self.first = nn.Conv2d(channels, filters, kernel_size=3, padding=1)
-        self.convs = nn.ModuleList(nn.Conv2d(filters, filters, kernel_size=3, padding=1) for _ in range(layers - 1))
+        dilations = list(dilations) if dilations else [1] * layers
+        if len(dilations) != layers or any(d < 1 for d in dilations):
+            raise ValueError(f"dilations {dilations}: expected {layers} (one per conv layer), each at least 1")
+        self.dilations = dilations
+        self.first = nn.Conv2d(channels, filters, kernel_size=3, padding=dilations[0], dilation=dilations[0])
+        self.convs = nn.ModuleList(nn.Conv2d(filters, filters, kernel_size=3, padding=d, dilation=d)
+                                   for d in dilations[1:])
         self.context = nn.ModuleList(nn.Linear(filters, filters) for _ in range(layers - 1))
         self.out = nn.Conv2d(filters, outputs, kernel_size=1)
 
@@ -129,14 +137,14 @@ class FieldQNet(nn.Module):
     trunk's pooled features."""
 
     def __init__(self, channels: int, rows: int, cols: int, agents: int, colours, filters: int = 32,
-                 layers: int = 4, dueling: bool = False):
+                 layers: int = 4, dueling: bool = False, dilations=None):
         super().__init__()
         if len(colours) < agents:
             raise ValueError(f"{agents} agents but only {len(colours)} boat colours")
         self.agents, self.rows, self.cols = agents, rows, cols
         self.dueling = dueling
         self.architecture = "dueling-field" if dueling else "ddql-field"
-        self.field = _ConvField(channels, filters, layers, agents * ACTIONS)
+        self.field = _ConvField(channels, filters, layers, agents * ACTIONS, dilations)
         self.value = nn.Linear(filters, 1) if dueling else None
         self.register_buffer("colours", torch.tensor(colours[:agents], dtype=torch.float32).view(1, agents, 3, 1, 1))
         # The boat mask as two 1x1 convolutions (derived from ``colours``,

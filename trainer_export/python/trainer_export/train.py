@@ -91,6 +91,9 @@ class TrainConfig:
     trunk: str = "dense"
     #: Convolutions of the "field" trunk.
     conv_layers: int = 4
+    #: Their dilations, comma-separated, one per layer ("": all 1). The
+    #: receptive field's radius is their sum: "1,2,4,1" sees 8 cells away.
+    dilations: str = ""
     mission_steps: int = 30
     failure_probability: float = 0.05
     threads: int = 2
@@ -171,15 +174,27 @@ def _seed_everything(seed: int) -> np.random.Generator:
     return np.random.default_rng(seed)
 
 
+def _dilations(text: str) -> list[int] | None:
+    if not text.strip():
+        return None
+    try:
+        return [int(d) for d in text.split(",")]
+    except ValueError:
+        raise ValueError(f"dilations {text!r}: expected whole numbers separated by commas, as 1,2,4,1") from None
+
+
 def make_net(cfg: TrainConfig, image_shape) -> torch.nn.Module:
     c, h, w = image_shape
     if cfg.trunk == "field":
         if cfg.algorithm == "idql":
             raise ValueError("trunk 'field' is for ddql and dueling (IDQL's ego view has no per-boat colours)")
         return FieldQNet(c, h, w, cfg.agents, _env.contract()["agent_colours"], filters=cfg.filters,
-                         layers=cfg.conv_layers, dueling=cfg.algorithm == "dueling")
+                         layers=cfg.conv_layers, dueling=cfg.algorithm == "dueling",
+                         dilations=_dilations(cfg.dilations))
     if cfg.trunk != "dense":
         raise ValueError(f"trunk {cfg.trunk!r}: expected 'dense' or 'field'")
+    if cfg.dilations.strip():
+        raise ValueError(f"dilations {cfg.dilations!r}: for the 'field' trunk (the dense trunk has one convolution)")
     arch = ARCHITECTURES[cfg.algorithm]
     return arch(c, h, w, cfg.agents, filters=cfg.filters, hidden=cfg.hidden)
 
