@@ -20,7 +20,7 @@ import torch
 
 from trainer_export import _env, golden
 from trainer_export.export import export_policy
-from trainer_export.nets import ACTIONS, DuelingQNet, FieldQNet
+from trainer_export.nets import ACTIONS, DuelingQNet, FieldQNet, IndependentFieldQNets
 from trainer_export.replay import NStep, Replay
 from trainer_export.evaluate import evaluate
 from trainer_export.train import (TrainConfig, _learning_rate, legal_argmax, make_net, margin_loss, random_legal,
@@ -123,7 +123,8 @@ def test_training_is_deterministic_for_a_seed(tmp_path):
 
 
 @pytest.mark.parametrize("algorithm,trunk", [("ddql", "dense"), ("dueling", "dense"), ("idql", "dense"),
-                                             ("ddql", "field"), ("dueling", "field"), ("ddql", "field-dilated")])
+                                             ("ddql", "field"), ("dueling", "field"), ("idql", "field"),
+                                             ("ddql", "field-dilated")])
 def test_smoke_train_export_and_onnxruntime_reproduces_the_golden_vectors(tmp_path, algorithm, trunk):
     extra = dict(filters=8, conv_layers=2) if trunk.startswith("field") else {}
     if trunk == "field-dilated":
@@ -446,6 +447,33 @@ def test_field_receptive_field_is_the_sum_of_the_dilations(dilations):
             assert changed == (max(r, c) <= reach), (r, c, reach)
 
 
+def test_idql_field_reads_each_boats_own_net_at_the_viewer_on_its_own_ego_image():
+    torch.manual_seed(3)
+    viewer, other = (1.0, 0.0, 0.0), (0.0, 0.0, 1.0)  # docs/environment.md, the ego view
+    net = IndependentFieldQNets(3, 14, 10, 3, viewer, filters=8, layers=2)
+    gray = torch.rand(2, 1, 14, 10).expand(-1, 3, -1, -1)
+    cells = [(3, 4), (3, 5), (9, 1)]
+    ego = []
+    for i in range(3):
+        image = gray.clone()
+        for j, (r, c) in enumerate(cells):
+            image[:, :, r, c] = torch.tensor(viewer if j == i else other)
+        ego.append(image)
+    x = torch.stack(ego, dim=1)  # [2, boats, 3, 14, 10]
+    q = net(x)
+    assert q.shape == (2, 3, ACTIONS)
+    for i, (r, c) in enumerate(cells):
+        maps = net.fields[i](x[:, i])[0]
+        assert torch.allclose(q[:, i], maps[:, :, r, c], atol=1e-6)
+    # Independent: boat 0's Q-values depend on its own image only.
+    y = x.clone()
+    y[:, 1:] = torch.rand_like(y[:, 1:])
+    assert torch.equal(net(y)[:, 0], q[:, 0])
+    # A dead viewer (painted in the dead colour) reads nothing.
+    x[:, 2, :, 9, 1] = torch.tensor([0.8, 0.3, 0.8])
+    assert torch.equal(net(x)[:, 2], torch.zeros(2, ACTIONS))
+
+
 def test_dueling_field_q_is_value_plus_mean_free_advantage():
     net = FieldQNet(3, 14, 10, 2, _env.contract()["agent_colours"], filters=8, layers=2, dueling=True)
     x = _painted(torch.rand(4, 1, 14, 10).expand(-1, 3, -1, -1), [(5, 5), (6, 2)])
@@ -454,8 +482,6 @@ def test_dueling_field_q_is_value_plus_mean_free_advantage():
 
 
 def test_trunk_choice_is_checked(tmp_path):
-    with pytest.raises(ValueError, match="trunk 'field' is for ddql and dueling"):
-        make_net(tiny(tmp_path, algorithm="idql", trunk="field"), (3, 14, 10))
     with pytest.raises(ValueError, match="trunk 'wide'"):
         make_net(tiny(tmp_path, trunk="wide"), (3, 14, 10))
     with pytest.raises(ValueError, match="conv layers 0"):

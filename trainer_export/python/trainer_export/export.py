@@ -21,7 +21,7 @@ def metadata(net: torch.nn.Module, map_dir: str, agents: int, summary: dict, mis
     """The ``metadata_props`` of an exported policy, all values strings."""
     info = _env.map_info(map_dir)
     contract = _env.contract()
-    per_boat = net.architecture == "idql-independent"
+    per_boat = net.input_layout == "per_boat"
     return {
         "contract_version": str(CONTRACT_VERSION),
         "observation_encoding": contract["ego_encoding" if per_boat else "shared_encoding"],
@@ -97,7 +97,7 @@ def export_policy(net: torch.nn.Module, out_dir: str | Path, name: str, map_dir:
     """``out_dir/name.onnx`` and ``out_dir/name.golden``; returns both paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    per_boat = net.architecture == "idql-independent"
+    per_boat = net.input_layout == "per_boat"
     info = _env.map_info(map_dir)
     image = (3, info["rows"], info["cols"])
     input_shape = (agents, *image) if per_boat else image

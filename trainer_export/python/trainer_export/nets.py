@@ -36,6 +36,7 @@ class CentralQNet(nn.Module):
     """DDQL: a shared trunk and one 8-output head per boat."""
 
     architecture = "ddql-central"
+    input_layout = "shared"
 
     def __init__(self, channels: int, rows: int, cols: int, agents: int, filters: int = 16, hidden: int = 512):
         super().__init__()
@@ -52,6 +53,7 @@ class DuelingQNet(nn.Module):
     Q = V + (A - mean A) per boat (eq. 5)."""
 
     architecture = "dueling-central"
+    input_layout = "shared"
 
     def __init__(self, channels: int, rows: int, cols: int, agents: int, filters: int = 16, hidden: int = 512):
         super().__init__()
@@ -85,6 +87,7 @@ class IndependentQNets(nn.Module):
     8]``. Exported as one ONNX graph in this per-boat form."""
 
     architecture = "idql-independent"
+    input_layout = "per_boat"
 
     def __init__(self, channels: int, rows: int, cols: int, agents: int, filters: int = 16, hidden: int = 512):
         super().__init__()
@@ -136,6 +139,8 @@ class FieldQNet(nn.Module):
     agents, 8]`` out. With ``dueling``, Q = V + (A - mean A) with V from the
     trunk's pooled features."""
 
+    input_layout = "shared"
+
     def __init__(self, channels: int, rows: int, cols: int, agents: int, colours, filters: int = 32,
                  layers: int = 4, dueling: bool = False, dilations=None):
         super().__init__()
@@ -174,6 +179,42 @@ class FieldQNet(nn.Module):
         if self.dueling:
             q = self.value(pooled).view(-1, 1, 1) + q - q.mean(dim=2, keepdim=True)
         return q
+
+
+class IndependentFieldQNets(nn.Module):
+    """IDQL on the fully convolutional trunk: one independent network per
+    boat, each the field trunk with 8 Q-maps read at the viewer's cell of
+    its own ego image (the viewer is painted in the first boat colour,
+    every other live boat in the third: ``docs/environment.md``). The same
+    per-boat contract as :class:`IndependentQNets`: ``[batch, agents, 3, H,
+    W]`` in, ``[batch, agents, 8]`` out. A viewer not on its image (dead)
+    reads nothing: Q = 0."""
+
+    architecture = "idql-field"
+    input_layout = "per_boat"
+
+    def __init__(self, channels: int, rows: int, cols: int, agents: int, viewer_colour, filters: int = 32,
+                 layers: int = 4, dilations=None):
+        super().__init__()
+        self.agents, self.rows, self.cols = agents, rows, cols
+        self.fields = nn.ModuleList(_ConvField(channels, filters, layers, ACTIONS, dilations) for _ in range(agents))
+        # The viewer's mask relu(1 - 4 sum_c |x_c - viewer_c|) as FieldQNet
+        # computes it, with one colour: a 1x1 offset, then a 1x1 sum.
+        self.register_buffer("mask_offset", -torch.tensor(viewer_colour, dtype=torch.float32), persistent=False)
+        self.register_buffer("mask_select", torch.eye(3).view(3, 3, 1, 1), persistent=False)
+        self.register_buffer("mask_group", torch.full((1, 3, 1, 1), -4.0), persistent=False)
+        self.register_buffer("mask_one", torch.ones(1), persistent=False)
+
+    def forward(self, state: torch.Tensor) -> torch.Tensor:
+        cells = self.rows * self.cols
+        out = []
+        for i, field in enumerate(self.fields):
+            x = state[:, i]
+            maps = field(x)[0].view(-1, ACTIONS, cells)
+            difference = nn.functional.conv2d(x, self.mask_select, self.mask_offset)
+            mask = torch.relu(nn.functional.conv2d(difference.abs(), self.mask_group, self.mask_one))
+            out.append(torch.matmul(maps, mask.view(-1, cells, 1)).view(-1, ACTIONS))
+        return torch.stack(out, dim=1)
 
 
 ARCHITECTURES = {

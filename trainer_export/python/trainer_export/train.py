@@ -26,7 +26,7 @@ from tqdm import tqdm
 
 from . import _env
 from .evaluate import evaluate
-from .nets import ACTIONS, ARCHITECTURES, FieldQNet
+from .nets import ACTIONS, ARCHITECTURES, FieldQNet, IndependentFieldQNets
 from .replay import NStep, Replay
 
 
@@ -87,7 +87,8 @@ class TrainConfig:
     hidden: int = 512
     #: "dense": the paper's trunk (one convolution, three dense layers);
     #: "field": fully convolutional, each boat's head read at its own cell
-    #: (ddql and dueling only; see nets.FieldQNet).
+    #: (nets.FieldQNet; for idql, nets.IndependentFieldQNets: one such net
+    #: per boat, read at the viewer's cell of its ego image).
     trunk: str = "dense"
     #: Convolutions of the "field" trunk.
     conv_layers: int = 4
@@ -187,7 +188,10 @@ def make_net(cfg: TrainConfig, image_shape) -> torch.nn.Module:
     c, h, w = image_shape
     if cfg.trunk == "field":
         if cfg.algorithm == "idql":
-            raise ValueError("trunk 'field' is for ddql and dueling (IDQL's ego view has no per-boat colours)")
+            # The ego view paints the viewer in the first boat colour.
+            return IndependentFieldQNets(c, h, w, cfg.agents, _env.contract()["agent_colours"][0],
+                                         filters=cfg.filters, layers=cfg.conv_layers,
+                                         dilations=_dilations(cfg.dilations))
         return FieldQNet(c, h, w, cfg.agents, _env.contract()["agent_colours"], filters=cfg.filters,
                          layers=cfg.conv_layers, dueling=cfg.algorithm == "dueling",
                          dilations=_dilations(cfg.dilations))
