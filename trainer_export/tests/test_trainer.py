@@ -503,3 +503,57 @@ def test_binding_passes_evaluation_arguments_through_to_firmware_sim(tmp_path):
     rust = json.loads(out)
     assert py["r_mean"] == pytest.approx(rust["r_mean"], abs=1e-6)
     assert py["mu_mean"] == pytest.approx(rust["mu_mean"], abs=1e-6)
+
+
+def _write_run(run: Path, algorithm: str, agents: int, rows: list[tuple[float, int, float]]) -> Path:
+    run.mkdir(parents=True)
+    (run / "config.json").write_text(json.dumps({"algorithm": algorithm, "agents": agents}))
+    with open(run / "eval.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["r_mean", "episode", "wall_s", "env_steps", "gradient_steps", "network_updates"])
+        for k, (wall, updates, r) in enumerate(rows):
+            w.writerow([r, 250 * (k + 1), wall, 0, 0, updates])
+    return run
+
+
+def test_training_speed_is_the_first_evaluation_at_95_percent_of_the_final_mean(tmp_path):
+    from trainer_export.curves import Curve, summarise
+    # Worked by hand: the last three evaluations average (30 + 33 + 36) / 3 = 33,
+    # 95 % of it is 31.35; the first evaluation at or above it is the fourth
+    # (31.5, at 400 s and 4000 steps; the third's 31.0 falls short).
+    ddql = _write_run(tmp_path / "ddql", "ddql", 3, [(100, 1000, 20.0), (200, 2000, 25.0), (300, 3000, 31.0),
+                                                    (400, 4000, 31.5), (500, 5000, 30.0), (600, 6000, 33.0),
+                                                    (700, 7000, 36.0)])
+    # IDQL (3 boats: three network updates a gradient step): final (18 + 20 +
+    # 22) / 3 = 20, 95 % = 19; reached at the third evaluation (19.0).
+    idql = _write_run(tmp_path / "idql", "idql", 3, [(500, 3000, 10.0), (1000, 6000, 15.0), (1500, 9000, 19.0),
+                                                    (2000, 12000, 18.0), (2500, 15000, 20.0), (3000, 18000, 22.0)])
+    rows = summarise([Curve.read(ddql), Curve.read(idql)])
+    assert rows[0]["final_r"] == 33.0 and rows[0]["wall_s_to_95"] == 400 and rows[0]["updates_to_95"] == 4000
+    assert rows[1]["final_r"] == 20.0 and rows[1]["wall_s_to_95"] == 1500 and rows[1]["updates_to_95"] == 9000
+    assert rows[1]["wall_ratio_to_ddql"] == 3.75 and rows[1]["updates_ratio_to_ddql"] == 2.25
+    assert "wall_ratio_to_ddql" not in rows[0]
+
+
+def test_curves_refuses_a_run_without_its_files_naming_it(tmp_path):
+    from trainer_export.cli import main
+    (tmp_path / "half").mkdir()
+    (tmp_path / "half" / "config.json").write_text("{}")
+    assert main(["curves", str(tmp_path / "half")]) == 2
+    old = _write_run(tmp_path / "old", "ddql", 2, [(1, 1, 1.0)])
+    (old / "eval.csv").write_text("r_mean,episode,wall_s\n1,250,1\n")
+    assert main(["curves", str(old)]) == 2
+
+
+def test_evaluations_record_environment_steps_and_one_update_per_boat_network_for_idql(tmp_path):
+    for algorithm, per_step in (("ddql", 1), ("idql", 2)):
+        cfg = tiny(tmp_path / algorithm, algorithm=algorithm, trunk="field", filters=4, conv_layers=2, episodes=4,
+                   eval_every=2, warmup=32)
+        result = train(cfg)
+        rows = list(csv.DictReader(open(Path(cfg.run_dir) / "eval.csv")))
+        # Every episode is 30 steps of one environment.
+        assert [int(r["env_steps"]) for r in rows] == [60, 120]
+        # One gradient step per environment step once 32 transitions are in memory.
+        assert [int(r["gradient_steps"]) for r in rows] == [60 - 31, 120 - 31]
+        assert [int(r["network_updates"]) for r in rows] == [per_step * (60 - 31), per_step * (120 - 31)]
+        assert result.summary["env_steps"] == 120 and result.summary["network_updates"] == per_step * 89

@@ -1,9 +1,10 @@
-"""``python -m trainer_export train|export|evaluate``.
+"""``python -m trainer_export train|export|evaluate|table|curves``.
 
 ``train`` takes every field of :class:`TrainConfig` as a flag
 (``--batch-size 64``, ``--no-batteries``…) and, with ``--export DIR``, writes
 the ONNX model and its golden vectors when done. ``export`` re-exports the
 best network of a finished run. ``evaluate`` prints a run's Table-3 row.
+``curves`` measures the training speed of finished runs.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pathlib import Path
 
 import torch
 
+from .curves import Curve, plot, summarise
 from .evaluate import OnnxPolicy, evaluate
 from .export import export_policy
 from .train import TrainConfig, make_net, train
@@ -74,6 +76,10 @@ def main(argv: list[str] | None = None) -> int:
     tb.add_argument("--seed", type=int, default=0)
     tb.add_argument("--batteries", action=argparse.BooleanOptionalAction, default=None,
                     help="default: as trained")
+    cv = sub.add_parser("curves", help="training speed of finished runs: learning curves against wall time and "
+                                       "optimisation steps, and the time to 95 %% of the final R̄")
+    cv.add_argument("runs", nargs="+", help="run folders")
+    cv.add_argument("--plot", help="write the two-panel figure (PNG) here")
     ns = parser.parse_args(argv)
     try:
         if ns.command == "train":
@@ -106,6 +112,12 @@ def main(argv: list[str] | None = None) -> int:
                            mission_steps=steps)
             row.update(batteries=batteries, agents=agents)
             print(json.dumps(row))
+        elif ns.command == "curves":
+            curves = [Curve.read(run) for run in ns.runs]
+            for row in summarise(curves):
+                print(json.dumps(row))
+            if ns.plot:
+                plot(curves, ns.plot)
         elif ns.command == "table":
             print("| policy | N | battery | R_max | R̄ | σ_R | μ_min | μ̄ | collisions/ep | illegal/ep | episodes | train wall (s) |")
             print("| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")

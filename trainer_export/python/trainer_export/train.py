@@ -306,6 +306,10 @@ def train(cfg: TrainConfig) -> TrainResult:
     best_state = copy.deepcopy(net.state_dict())
     evals = []
     grad_steps = 0
+    env_steps = 0  # environment steps, all environments together
+    # A gradient step of IDQL's packed graph updates every boat's own
+    # network: the paper's IDQL takes one optimisation step per boat.
+    updates_per_step = cfg.agents if cfg.algorithm == "idql" else 1
     episodes_file = open(run / "episodes.csv", "w", newline="")
     ep_csv = csv.writer(episodes_file)
     ep_csv.writerow(["episode", "reward", "mu", "collisions", "illegal", "epsilon", "wall_s", "demo"])
@@ -314,7 +318,8 @@ def train(cfg: TrainConfig) -> TrainResult:
         nonlocal best_eval, best_state
         row = evaluate(net, cfg.map_dir, cfg.agents, cfg.eval_episodes, cfg.eval_seed,
                        batteries=cfg.batteries, view=cfg.view, mission_steps=cfg.mission_steps)
-        row.update(episode=episode, wall_s=time.monotonic() - start)
+        row.update(episode=episode, wall_s=time.monotonic() - start, env_steps=env_steps,
+                   gradient_steps=grad_steps, network_updates=grad_steps * updates_per_step)
         evals.append(row)
         print(json.dumps({k: round(v, 3) if isinstance(v, float) else v for k, v in row.items()}), flush=True)
         if row["r_mean"] > best_eval:
@@ -358,6 +363,7 @@ def train(cfg: TrainConfig) -> TrainResult:
                 labels = env.plan_fleet(cfg.planner_labels, cfg.threads)
                 labels = np.where(labels == ACTIONS, -1, labels).astype(np.int64)
             next_obs, rewards, dones, finished = env.step(actions)
+            env_steps += cfg.envs
             next_legal = env.legal_moves() if cfg.legal_moves else None
             nstep.add(obs, actions, rewards, next_obs, dones, labels, next_legal)
             obs, legal = next_obs, next_legal
@@ -399,6 +405,7 @@ def train(cfg: TrainConfig) -> TrainResult:
     torch.save(best_state, run / "best.pt")
     # A continued run counts the training of the stage it started from.
     before = prior or {"episodes": 0, "wall_time_s": 0.0, "gradient_steps": 0}
+    before = {"env_steps": 0, "network_updates": before["gradient_steps"] * updates_per_step, **before}
     summary = {
         "algorithm": cfg.algorithm,
         "agents": cfg.agents,
@@ -407,6 +414,8 @@ def train(cfg: TrainConfig) -> TrainResult:
         "batteries": cfg.batteries,
         "wall_time_s": round(wall + before["wall_time_s"], 1),
         "gradient_steps": grad_steps + before["gradient_steps"],
+        "env_steps": env_steps + before["env_steps"],
+        "network_updates": grad_steps * updates_per_step + before["network_updates"],
         "final_mean_reward": round(float(np.mean(recent[-100:])) if recent else 0.0, 4),
         "best_eval_mean_reward": round(best_eval, 4),
         "best_eval_episode": next((e["episode"] + before["episodes"] for e in evals if e["r_mean"] == best_eval),
