@@ -10,6 +10,7 @@
 
 use std::fmt::Write as _;
 
+use crate::compare::Interval;
 use crate::mission::MissionReport;
 
 /// The bad state's exit probability per frame: bursts of 1 / 0.333… = 3.
@@ -69,6 +70,9 @@ pub struct SweepPoint {
     pub mean_reward: f64,
     /// Mean reward over the perfect channel's mean reward.
     pub retention: f64,
+    /// Half-width of its 95 % confidence interval, paired by seed
+    /// ([`retention_interval`]).
+    pub retention_half_width: f64,
     pub collisions: u32,
     pub stale_view_collisions: u32,
 }
@@ -126,15 +130,17 @@ pub fn run(
             }
             let these = &rows[first..];
             let mean_reward = mean(these.iter().map(|r| f64::from(r.reward)));
+            let retention = retention_interval(
+                these
+                    .iter()
+                    .map(|r| (f64::from(r.reward), f64::from(r.perfect_reward))),
+            );
             points.push(SweepPoint {
                 kind,
                 loss,
                 mean_reward,
-                retention: if perfect_mean.abs() > f64::EPSILON {
-                    mean_reward / perfect_mean
-                } else {
-                    0.0
-                },
+                retention: retention.mean,
+                retention_half_width: retention.half_width,
                 collisions: these.iter().map(|r| r.collisions).sum(),
                 stale_view_collisions: these.iter().map(|r| r.stale_view_collisions).sum(),
             });
@@ -145,6 +151,28 @@ pub fn run(
         rows,
         points,
     })
+}
+
+/// The retention ρ = R̄(lossy) / R̄(perfect) of `(lossy, perfect)`
+/// rewards of the same seeds, and its 95 % interval by the delta method
+/// for a ratio of paired means: the half-width of the mean of
+/// `lossy − ρ · perfect` over R̄(perfect). ρ is 0 (and the width NaN)
+/// where the perfect mean is 0.
+pub fn retention_interval(pairs: impl Iterator<Item = (f64, f64)>) -> Interval {
+    let pairs: Vec<(f64, f64)> = pairs.collect();
+    let perfect = mean(pairs.iter().map(|p| p.1));
+    if perfect.abs() <= f64::EPSILON {
+        return Interval {
+            mean: 0.0,
+            half_width: f64::NAN,
+        };
+    }
+    let rho = mean(pairs.iter().map(|p| p.0)) / perfect;
+    let residual = Interval::of(pairs.iter().map(|(lossy, perfect)| lossy - rho * perfect));
+    Interval {
+        mean: rho,
+        half_width: residual.half_width / perfect.abs(),
+    }
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
@@ -178,15 +206,17 @@ impl Sweep {
 
     /// The table the command prints: one line per point.
     pub fn table(&self) -> String {
-        let mut out = String::from("kind   loss  mean_reward  retention  collisions  stale_view\n");
+        let mut out =
+            String::from("kind   loss  mean_reward  retention (95 %)  collisions  stale_view\n");
         for p in &self.points {
             let _ = writeln!(
                 out,
-                "{:<5}  {:>4.2}  {:>11.2}  {:>9.3}  {:>10}  {:>10}",
+                "{:<5}  {:>4.2}  {:>11.2}  {:>7.3} ± {:<5.3}   {:>10}  {:>10}",
                 p.kind.name(),
                 p.loss,
                 p.mean_reward,
                 p.retention,
+                p.retention_half_width,
                 p.collisions,
                 p.stale_view_collisions
             );

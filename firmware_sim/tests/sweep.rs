@@ -73,6 +73,7 @@ fn a_sweep_of_real_missions_keeps_its_books() {
         assert!((p.retention - mean / perfect_mean).abs() < 1e-9);
         if p.loss == 0.0 {
             assert_eq!(p.retention, 1.0);
+            assert_eq!(p.retention_half_width, 0.0);
             assert!(rows.iter().all(|r| r.reward == r.perfect_reward));
         }
     }
@@ -82,6 +83,20 @@ fn a_sweep_of_real_missions_keeps_its_books() {
     assert_eq!(series.len(), 2);
     assert_eq!(series[1].0, "burst");
     assert_eq!(series[1].1.len(), 2);
+}
+
+#[test]
+fn retention_interval_is_the_delta_method_on_paired_seeds() {
+    // Worked by hand: perfect 10, 20, 30 (mean 20), lossy 9, 18, 30 (mean
+    // 19): ρ = 0.95; residuals lossy − 0.95 · perfect = −0.5, −1, 1.5 (mean
+    // 0, sample variance 1.75); half-width 1.96 · √(1.75 / 3) / 20.
+    let r = sweep::retention_interval([(9.0, 10.0), (18.0, 20.0), (30.0, 30.0)].into_iter());
+    assert!((r.mean - 0.95).abs() < 1e-12, "{r:?}");
+    let expected = 1.96 * (1.75f64 / 3.0).sqrt() / 20.0;
+    assert!((r.half_width - expected).abs() < 1e-12, "{r:?} against {expected}");
+    // Losing nothing on every seed is retention 1, exactly, with no width.
+    let same = sweep::retention_interval([(5.0, 5.0), (7.0, 7.0)].into_iter());
+    assert_eq!((same.mean, same.half_width), (1.0, 0.0));
 }
 
 #[test]
