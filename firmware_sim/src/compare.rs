@@ -24,6 +24,39 @@ pub struct PolicyRun {
     pub seconds: f64,
 }
 
+/// A run in the seed paper's Table 3 form.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Table3Row {
+    pub r_max: f64,
+    pub r_mean: Interval,
+    /// The sample standard deviation of R (σ_R).
+    pub r_std: f64,
+    pub mu_min: f64,
+    pub mu_mean: f64,
+}
+
+impl PolicyRun {
+    /// R_max, R̄ (with its 95 % interval), σ_R, μ_min and μ̄ of the run.
+    pub fn table3(&self) -> Table3Row {
+        let rewards = || self.rewards.iter().map(|&x| f64::from(x));
+        let mus = || self.mus.iter().map(|&x| f64::from(x));
+        let r_mean = Interval::of(rewards());
+        let n = self.rewards.len() as f64;
+        let r_std = if self.rewards.len() > 1 {
+            (rewards().map(|x| (x - r_mean.mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+        } else {
+            0.0
+        };
+        Table3Row {
+            r_max: rewards().fold(f64::NEG_INFINITY, f64::max),
+            r_mean,
+            r_std,
+            mu_min: mus().fold(f64::INFINITY, f64::min),
+            mu_mean: Interval::of(mus()).mean,
+        }
+    }
+}
+
 /// A mean and the half-width of its 95 % confidence interval (normal
 /// approximation: 1.96 standard errors; the runs are ≥ 300 episodes).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -169,11 +202,11 @@ pub fn pair(runs: &[PolicyRun], references: &[&str]) -> Vec<Paired> {
 }
 
 impl Comparison {
-    /// The report as Markdown tables: each policy's R̄ ± 95 % and μ̄, then
-    /// each paired difference.
+    /// The report as Markdown tables: each policy in the Table 3 form
+    /// (R_max, R̄ ± 95 %, σ_R, μ_min, μ̄), then each paired difference.
     pub fn markdown(&self) -> String {
         let mut s = format!(
-            "{} boats on {}, episodes 0..{} of seed {}{}\n\n| policy | R̄ (95 %) | μ̄ | s/episode |\n| --- | ---: | ---: | ---: |\n",
+            "{} boats on {}, episodes 0..{} of seed {}{}\n\n| policy | R_max | R̄ (95 %) | σ_R | μ_min | μ̄ | s/episode |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
             self.agents,
             self.map,
             self.episodes,
@@ -181,14 +214,16 @@ impl Comparison {
             if self.batteries { ", batteries on" } else { "" }
         );
         for r in &self.runs {
-            let reward = Interval::of(r.rewards.iter().map(|&x| f64::from(x)));
-            let mu = Interval::of(r.mus.iter().map(|&x| f64::from(x)));
+            let t = r.table3();
             s += &format!(
-                "| {} | {:.2} ± {:.2} | {:.2} | {:.4} |\n",
+                "| {} | {:.2} | {:.2} ± {:.2} | {:.2} | {:.2} | {:.2} | {:.4} |\n",
                 r.policy,
-                reward.mean,
-                reward.half_width,
-                mu.mean,
+                t.r_max,
+                t.r_mean.mean,
+                t.r_mean.half_width,
+                t.r_std,
+                t.mu_min,
+                t.mu_mean,
                 r.seconds / r.rewards.len().max(1) as f64
             );
         }

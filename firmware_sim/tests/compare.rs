@@ -4,7 +4,7 @@
 
 mod common;
 
-use firmware_sim::compare::{Interval, pair, run_policy};
+use firmware_sim::compare::{Interval, PolicyRun, pair, run_policy};
 use firmware_sim::env::{Env, EnvConfig};
 use firmware_sim::eval::evaluate;
 use firmware_sim::policy::{SimPolicy, by_name};
@@ -18,6 +18,25 @@ fn the_interval_is_1_96_standard_errors() {
     assert!((i.half_width - 1.265_174).abs() < 1e-6, "{i:?}");
     assert!(i.above_zero());
     assert!(!Interval::of([-1.0, 2.0]).above_zero());
+}
+
+#[test]
+fn a_run_in_table_3_form_is_worked_by_hand() {
+    // R 1, 2, 3, 4: R_max 4, R̄ 2.5, σ_R = sqrt(5/3) = 1.290994; μ 5, 3, 4,
+    // 6: μ_min 3, μ̄ 4.5.
+    let run = PolicyRun {
+        policy: "by hand".into(),
+        rewards: vec![1.0, 2.0, 3.0, 4.0],
+        mus: vec![5.0, 3.0, 4.0, 6.0],
+        seconds: 1.0,
+    };
+    let t = run.table3();
+    assert_eq!(
+        (t.r_max, t.r_mean.mean, t.mu_min, t.mu_mean),
+        (4.0, 2.5, 3.0, 4.5)
+    );
+    assert!((t.r_std - 1.290_994).abs() < 1e-6, "{t:?}");
+    assert_eq!(t.r_mean, Interval::of([1.0, 2.0, 3.0, 4.0]));
 }
 
 #[test]

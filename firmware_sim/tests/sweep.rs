@@ -93,7 +93,10 @@ fn retention_interval_is_the_delta_method_on_paired_seeds() {
     let r = sweep::retention_interval([(9.0, 10.0), (18.0, 20.0), (30.0, 30.0)].into_iter());
     assert!((r.mean - 0.95).abs() < 1e-12, "{r:?}");
     let expected = 1.96 * (1.75f64 / 3.0).sqrt() / 20.0;
-    assert!((r.half_width - expected).abs() < 1e-12, "{r:?} against {expected}");
+    assert!(
+        (r.half_width - expected).abs() < 1e-12,
+        "{r:?} against {expected}"
+    );
     // Losing nothing on every seed is retention 1, exactly, with no width.
     let same = sweep::retention_interval([(5.0, 5.0), (7.0, 7.0)].into_iter());
     assert_eq!((same.mean, same.half_width), (1.0, 0.0));
