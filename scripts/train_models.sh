@@ -2,7 +2,8 @@
 # Trains and exports the shipped policies (models/) exactly as recorded in
 # docs/RESULTS.md. Run from the repository root with the trainer's venv
 # active (see trainer_export/README.md). One run at a time: on a 2-core
-# machine two runs in parallel are each 2.5x slower. The recipes are the
+# machine two runs of 2 threads in parallel are each 2.5x slower (the
+# one-thread recipes of session 12 ran two at a time, one per core). The recipes are the
 # recorded ones; a rerun is not bit-identical to the shipped runs made
 # before session 6, whose field graph computed the boat mask with other
 # rounding (the same function; docs/BENCHMARKS.md, decision latency).
@@ -25,11 +26,17 @@ DEMO="--gamma 0.8 --demo-fraction 0.5"
 # Session 8: every state the learner visits labelled with the fleet
 # planner's moves (1000 iterations) and DQfD's large-margin loss beside
 # the TD loss; capped at 30 minutes (docs/RESULTS.md).
+# Session 12: the same labels with the planner's move leading by the
+# margin at three times the TD loss's weight, legal moves only, the step
+# size falling to 2e-5 (cosine), dilated convolutions, the checkpoint
+# chosen on 300 evaluation episodes; one thread, capped at 30 minutes.
+LABELS="--gamma 0.8 --planner-labels 1000 --legal-moves --margin-weight 3 --lr-schedule cosine --lr-final 2e-5 --eval-episodes 300 --max-seconds 1800 --threads 1"
+DILATED="--dilations 1,2,4,1"
 declare -A ARGS=(
-    [ddql_n3]="--agents 3 --algorithm ddql --episodes 3000 $FIELD --gamma 0.8 --planner-labels 1000 --max-seconds 1800"
+    [ddql_n3]="--agents 3 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
     [ddql_n1]="--agents 1 --algorithm ddql --episodes 1500 $FIELD"
     [ddql_n2]="--agents 2 --algorithm ddql --episodes 2000 $FIELD $DEMO --demo-samples 128"
-    [ddql_n4]="--agents 4 --algorithm ddql --episodes 3000 $FIELD --gamma 0.8"
+    [ddql_n4]="--agents 4 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
     [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1500 $FIELD"
     [dueling_n3]="--agents 3 --algorithm dueling --episodes 1500 $FIELD"
     [dueling_n1]="--agents 1 --algorithm dueling --episodes 1500 $FIELD"
@@ -41,6 +48,7 @@ names=("$@")
 [ ${#names[@]} -gt 0 ] || names=(ddql_n3 ddql_n1 ddql_n2 ddql_n4 ddql_n3_battery dueling_n3 dueling_n1 idql_n3)
 for name in "${names[@]}"; do
     # shellcheck disable=SC2086
-    python -m trainer_export train --map-dir "$MAP" ${ARGS[$name]} $COMMON \
+    # A later --threads (in ARGS) wins over COMMON's.
+    python -m trainer_export train --map-dir "$MAP" $COMMON ${ARGS[$name]} \
         --run-dir "$RUNS/$name" --export models --name "$name" --no-progress
 done
