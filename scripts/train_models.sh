@@ -20,16 +20,12 @@ RUNS="${RUNS:-runs}"
 # epsilon over 40 %, target copy every 100 episodes) to fit this project's
 # CPU budget; docs/RESULTS.md says why and what it cost.
 FIELD="--trunk field --filters 32 --conv-layers 4 --target-sync-episodes 10"
-# Session 5: a shorter horizon and half the episodes played by the rollout
-# planner (demonstrations in the replay memory; docs/RESULTS.md).
-DEMO="--gamma 0.8 --demo-fraction 0.5"
-# Session 8: every state the learner visits labelled with the fleet
-# planner's moves (1000 iterations) and DQfD's large-margin loss beside
-# the TD loss; capped at 30 minutes (docs/RESULTS.md).
-# Session 12: the same labels with the planner's move leading by the
-# margin at three times the TD loss's weight, legal moves only, the step
+# The DDQL policies (session 12): every state the learner visits labelled
+# with the fleet planner's moves (1000 iterations) and DQfD's large-margin
+# loss at three times the TD loss's weight, legal moves only, the step
 # size falling to 2e-5 (cosine), dilated convolutions, the checkpoint
-# chosen on 300 evaluation episodes; one thread, capped at 30 minutes.
+# chosen on 300 evaluation episodes; one thread, capped at 30 minutes
+# (docs/RESULTS.md).
 LABELS="--gamma 0.8 --planner-labels 1000 --legal-moves --margin-weight 3 --lr-schedule cosine --lr-final 2e-5 --eval-episodes 300 --max-seconds 1800 --threads 1"
 DILATED="--dilations 1,2,4,1"
 declare -A ARGS=(
