@@ -15,8 +15,8 @@ MAP=maps/ypacarai_14x10
 RUNS="${RUNS:-runs}"
 
 # The DDQL and dueling policies run on the fully convolutional "field"
-# trunk; IDQL keeps the paper's dense trunk (session-2 settings), as the
-# comparison. They differ from the paper's Table 2 defaults (lr 1e-4,
+# trunk; idql_n3 keeps the paper's dense trunk (session-2 settings),
+# idql_n2 is on the field trunk (one net per boat). They differ from the paper's Table 2 defaults (lr 1e-4,
 # epsilon over 40 %, target copy every 100 episodes) to fit this project's
 # CPU budget; docs/RESULTS.md says why and what it cost.
 FIELD="--trunk field --filters 32 --conv-layers 4 --target-sync-episodes 10"
@@ -28,12 +28,19 @@ FIELD="--trunk field --filters 32 --conv-layers 4 --target-sync-episodes 10"
 # (docs/RESULTS.md).
 LABELS="--gamma 0.8 --planner-labels 1000 --legal-moves --margin-weight 3 --lr-schedule cosine --lr-final 2e-5 --eval-episodes 300 --max-seconds 1800 --threads 1"
 DILATED="--dilations 1,2,4,1"
+# The paper's comparison on equal terms (session 12): DDQL, dueling and
+# IDQL with the same field trunk (undilated), episodes, gamma and schedule,
+# no planner labels (docs/RESULTS.md, "The paper's comparison"; the DDQL of
+# that comparison is not shipped: ddql_nN is the labelled one).
+EQUAL="--episodes 1000 --gamma 0.8 --legal-moves --lr-schedule cosine --lr-final 2e-5 --eval-episodes 300 --eval-every 100 --threads 1"
 declare -A ARGS=(
     [ddql_n3]="--agents 3 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
     [ddql_n1]="--agents 1 --algorithm ddql --episodes 1200 $FIELD $DILATED $LABELS"
     [ddql_n2]="--agents 2 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
     [ddql_n4]="--agents 4 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
     [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1800 $FIELD $DILATED $LABELS"
+    [dueling_n2]="--agents 2 --algorithm dueling $FIELD $EQUAL"
+    [idql_n2]="--agents 2 --algorithm idql $FIELD $EQUAL"
     [dueling_n3]="--agents 3 --algorithm dueling --episodes 1500 $FIELD"
     [dueling_n1]="--agents 1 --algorithm dueling --episodes 1500 $FIELD"
     [idql_n3]="--agents 3 --algorithm idql --episodes 1000 --hidden 256 --target-sync-episodes 50"
@@ -41,7 +48,7 @@ declare -A ARGS=(
 COMMON="${COMMON:---threads 2 --seed 0 --lr 5e-4 --epsilon-fraction 0.3}"
 
 names=("$@")
-[ ${#names[@]} -gt 0 ] || names=(ddql_n3 ddql_n1 ddql_n2 ddql_n4 ddql_n3_battery dueling_n3 dueling_n1 idql_n3)
+[ ${#names[@]} -gt 0 ] || names=(ddql_n3 ddql_n1 ddql_n2 ddql_n4 ddql_n3_battery dueling_n2 idql_n2 dueling_n3 dueling_n1 idql_n3)
 for name in "${names[@]}"; do
     # shellcheck disable=SC2086
     # A later --threads (in ARGS) wins over COMMON's.
