@@ -463,7 +463,7 @@ def test_idql_field_reads_each_boats_own_net_at_the_viewer_on_its_own_ego_image(
     q = net(x)
     assert q.shape == (2, 3, ACTIONS)
     for i, (r, c) in enumerate(cells):
-        maps = net.fields[i](x[:, i])[0]
+        maps = net.nets[i].field(x[:, i])[0]
         assert torch.allclose(q[:, i], maps[:, :, r, c], atol=1e-6)
     # Independent: boat 0's Q-values depend on its own image only.
     y = x.clone()

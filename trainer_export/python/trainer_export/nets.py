@@ -183,9 +183,10 @@ class FieldQNet(nn.Module):
 
 class IndependentFieldQNets(nn.Module):
     """IDQL on the fully convolutional trunk: one independent network per
-    boat, each the field trunk with 8 Q-maps read at the viewer's cell of
-    its own ego image (the viewer is painted in the first boat colour,
-    every other live boat in the third: ``docs/environment.md``). The same
+    boat, each a one-boat :class:`FieldQNet` whose boat colour is the
+    viewer's (the ego view paints the viewer in the first boat colour,
+    every other live boat in the third: ``docs/environment.md``), so its 8
+    Q-maps are read at the viewer's cell of its own ego image. The same
     per-boat contract as :class:`IndependentQNets`: ``[batch, agents, 3, H,
     W]`` in, ``[batch, agents, 8]`` out. A viewer not on its image (dead)
     reads nothing: Q = 0."""
@@ -196,25 +197,12 @@ class IndependentFieldQNets(nn.Module):
     def __init__(self, channels: int, rows: int, cols: int, agents: int, viewer_colour, filters: int = 32,
                  layers: int = 4, dilations=None):
         super().__init__()
-        self.agents, self.rows, self.cols = agents, rows, cols
-        self.fields = nn.ModuleList(_ConvField(channels, filters, layers, ACTIONS, dilations) for _ in range(agents))
-        # The viewer's mask relu(1 - 4 sum_c |x_c - viewer_c|) as FieldQNet
-        # computes it, with one colour: a 1x1 offset, then a 1x1 sum.
-        self.register_buffer("mask_offset", -torch.tensor(viewer_colour, dtype=torch.float32), persistent=False)
-        self.register_buffer("mask_select", torch.eye(3).view(3, 3, 1, 1), persistent=False)
-        self.register_buffer("mask_group", torch.full((1, 3, 1, 1), -4.0), persistent=False)
-        self.register_buffer("mask_one", torch.ones(1), persistent=False)
+        self.agents = agents
+        self.nets = nn.ModuleList(FieldQNet(channels, rows, cols, 1, [viewer_colour], filters=filters, layers=layers,
+                                            dilations=dilations) for _ in range(agents))
 
     def forward(self, state: torch.Tensor) -> torch.Tensor:
-        cells = self.rows * self.cols
-        out = []
-        for i, field in enumerate(self.fields):
-            x = state[:, i]
-            maps = field(x)[0].view(-1, ACTIONS, cells)
-            difference = nn.functional.conv2d(x, self.mask_select, self.mask_offset)
-            mask = torch.relu(nn.functional.conv2d(difference.abs(), self.mask_group, self.mask_one))
-            out.append(torch.matmul(maps, mask.view(-1, cells, 1)).view(-1, ACTIONS))
-        return torch.stack(out, dim=1)
+        return torch.cat([net(state[:, i]) for i, net in enumerate(self.nets)], dim=1)
 
 
 ARCHITECTURES = {
