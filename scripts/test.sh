@@ -93,6 +93,7 @@ LAKEPATROL_ONBOARD="${CARGO_TARGET_DIR:-$PWD/target}/debug/onboard" \
 step "trainer: binding, tests"
 (cd trainer_export && VIRTUAL_ENV="$venv" PATH="$venv/bin:$PATH" maturin develop --release --locked -q)
 LAKEPATROL_FIRMWARE_SIM="${CARGO_TARGET_DIR:-$PWD/target}/debug/firmware_sim" \
+    LAKEPATROL_ONBOARD="${CARGO_TARGET_DIR:-$PWD/target}/debug/onboard" \
     "$venv/bin/python" -m pytest -q trainer_export/tests
 
 # One coverage-guided pass of a fuzz target: seeds from the real files,

@@ -15,8 +15,7 @@ MAP=maps/ypacarai_14x10
 RUNS="${RUNS:-runs}"
 
 # The DDQL and dueling policies run on the fully convolutional "field"
-# trunk; idql_n3 keeps the paper's dense trunk (session-2 settings),
-# idql_n2 is on the field trunk (one net per boat). They differ from the paper's Table 2 defaults (lr 1e-4,
+# trunk, and IDQL on the same trunk with one net per boat. They differ from the paper's Table 2 defaults (lr 1e-4,
 # epsilon over 40 %, target copy every 100 episodes) to fit this project's
 # CPU budget; docs/RESULTS.md says why and what it cost.
 FIELD="--trunk field --filters 32 --conv-layers 4 --target-sync-episodes 10"
@@ -39,19 +38,32 @@ declare -A ARGS=(
     [ddql_n2]="--agents 2 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
     [ddql_n4]="--agents 4 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
     [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1800 $FIELD $DILATED $LABELS"
+    [dueling_n1]="--agents 1 --algorithm dueling $FIELD $EQUAL"
     [dueling_n2]="--agents 2 --algorithm dueling $FIELD $EQUAL"
+    [dueling_n3]="--agents 3 --algorithm dueling $FIELD $EQUAL"
+    [dueling_n4]="--agents 4 --algorithm dueling $FIELD $EQUAL"
+    [idql_n1]="--agents 1 --algorithm idql $FIELD $EQUAL"
     [idql_n2]="--agents 2 --algorithm idql $FIELD $EQUAL"
-    [dueling_n3]="--agents 3 --algorithm dueling --episodes 1500 $FIELD"
-    [dueling_n1]="--agents 1 --algorithm dueling --episodes 1500 $FIELD"
-    [idql_n3]="--agents 3 --algorithm idql --episodes 1000 --hidden 256 --target-sync-episodes 50"
+    [idql_n3]="--agents 3 --algorithm idql $FIELD $EQUAL"
+    [idql_n4]="--agents 4 --algorithm idql $FIELD $EQUAL"
+    # The DDQL of the equal-terms comparison (not exported; the script
+    # writes it to RUNS/cmp_ddql_nN only).
+    [cmp_ddql_n1]="--agents 1 --algorithm ddql $FIELD $EQUAL"
+    [cmp_ddql_n2]="--agents 2 --algorithm ddql $FIELD $EQUAL"
+    [cmp_ddql_n3]="--agents 3 --algorithm ddql $FIELD $EQUAL"
+    [cmp_ddql_n4]="--agents 4 --algorithm ddql $FIELD $EQUAL"
 )
 COMMON="${COMMON:---threads 2 --seed 0 --lr 5e-4 --epsilon-fraction 0.3}"
 
 names=("$@")
-[ ${#names[@]} -gt 0 ] || names=(ddql_n3 ddql_n1 ddql_n2 ddql_n4 ddql_n3_battery dueling_n2 idql_n2 dueling_n3 dueling_n1 idql_n3)
+[ ${#names[@]} -gt 0 ] || names=(ddql_n1 ddql_n2 ddql_n3 ddql_n4 ddql_n3_battery
+    dueling_n1 dueling_n2 dueling_n3 dueling_n4 idql_n1 idql_n2 idql_n3 idql_n4)
 for name in "${names[@]}"; do
+    [ -n "${ARGS[$name]+set}" ] || { echo "train_models.sh: no recipe named $name" >&2; exit 2; }
+    export_args=(--export models --name "$name")
+    [[ $name == cmp_* ]] && export_args=()
     # shellcheck disable=SC2086
     # A later --threads (in ARGS) wins over COMMON's.
     python -m trainer_export train --map-dir "$MAP" $COMMON ${ARGS[$name]} \
-        --run-dir "$RUNS/$name" --export models --name "$name" --no-progress
+        --run-dir "$RUNS/$name" "${export_args[@]}" --no-progress
 done

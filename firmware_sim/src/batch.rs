@@ -145,6 +145,11 @@ impl BatchEnv {
         &self.envs
     }
 
+    /// Which observations the batch writes.
+    pub fn view(&self) -> BatchView {
+        self.view
+    }
+
     /// Values of one environment's observation.
     pub fn observation_stride(&self) -> usize {
         let one = self.envs.first().map_or(0, Env::observation_len);

@@ -39,13 +39,19 @@ REQUIRED_KEYS = {
 }
 
 
-def firmware_sim() -> str:
-    path = os.environ.get("LAKEPATROL_FIRMWARE_SIM")
+def _binary(name: str) -> str:
+    """`$LAKEPATROL_<NAME>`, or the debug build under the cargo target dir."""
+    variable = f"LAKEPATROL_{name.upper()}"
+    path = os.environ.get(variable)
     if not path:
         target = Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
-        path = str(target / "debug" / "firmware_sim")
-    assert Path(path).exists(), f"firmware_sim binary not found at {path}: build it or set LAKEPATROL_FIRMWARE_SIM"
+        path = str(target / "debug" / name)
+    assert Path(path).exists(), f"{name} binary not found at {path}: build it or set {variable}"
     return path
+
+
+def firmware_sim() -> str:
+    return _binary("firmware_sim")
 
 
 def tiny(tmp_path: Path, **over) -> TrainConfig:
@@ -176,6 +182,29 @@ def test_smoke_train_export_and_onnxruntime_reproduces_the_golden_vectors(tmp_pa
     ambiguous = (top2[:, :, 1] - top2[:, :, 0]) < CLOSE_ABS
     differ = got.argmax(axis=2) != outputs.argmax(axis=2)
     assert not (differ & ~ambiguous).any()
+    # The boat's runtime reproduces them too: every architecture the trainer
+    # can export, whether or not a shipped model uses it (the paper's dense
+    # trunk no longer does).
+    verify = subprocess.run([_binary("onboard"), "verify-model", str(model), "--runtime", "tract"],
+                            capture_output=True, text=True)
+    assert verify.returncode == 0 and "PASS" in verify.stdout, verify.stdout + verify.stderr
+
+
+def test_idql_for_a_single_boat_keeps_the_boat_axis_trains_and_runs_on_the_boat(tmp_path):
+    # One boat's per-boat image is as long as a shared one; the boat axis
+    # stays, as the per-boat contract has it for every fleet size.
+    env = _env.BatchEnv(MAP, 1, 2, 0, view="per_boat")
+    assert env.observe().shape == (2, 1, 3, 14, 10)
+    assert _env.BatchEnv(MAP, 1, 2, 0, view="shared").observe().shape == (2, 3, 14, 10)
+    cfg = tiny(tmp_path, agents=1, algorithm="idql", trunk="field", filters=8, conv_layers=2, episodes=4,
+               eval_every=4, eval_episodes=4)
+    result = train(cfg)
+    model, _ = export_policy(result.net, tmp_path / "models", "idql_one", MAP, 1, result.summary)
+    inp = onnx.load(str(model)).graph.input[0]
+    assert [d.dim_value for d in inp.type.tensor_type.shape.dim][1:] == [1, 3, 14, 10]
+    verify = subprocess.run([_binary("onboard"), "verify-model", str(model), "--runtime", "tract"],
+                            capture_output=True, text=True)
+    assert verify.returncode == 0 and "PASS" in verify.stdout, verify.stdout + verify.stderr
 
 
 def test_dueling_q_is_value_plus_mean_free_advantage():

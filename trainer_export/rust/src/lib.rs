@@ -275,10 +275,11 @@ impl PyBatchEnv {
         let (c, h, w) = self.image_shape();
         let b = self.inner.len();
         let flat = PyArray1::from_slice(py, &self.obs);
-        let shaped = if self.inner.observation_stride() == c * h * w {
-            flat.reshape(vec![b, c, h, w])?
-        } else {
-            flat.reshape(vec![b, self.inner.agents(), c, h, w])?
+        // By the view, not by the length: one boat's per-boat images are
+        // as long as a shared one and still carry the boat axis.
+        let shaped = match self.inner.view() {
+            BatchView::Shared => flat.reshape(vec![b, c, h, w])?,
+            BatchView::PerBoat => flat.reshape(vec![b, self.inner.agents(), c, h, w])?,
         };
         Ok(shaped.into_any())
     }
