@@ -207,6 +207,22 @@ def test_idql_for_a_single_boat_keeps_the_boat_axis_trains_and_runs_on_the_boat(
     assert verify.returncode == 0 and "PASS" in verify.stdout, verify.stdout + verify.stderr
 
 
+def test_for_one_boat_idql_is_ddql_step_for_step(tmp_path):
+    """The paper: "for the single agent case, IDQL and DDQL have the same
+    results because in this case they are actually the same algorithm".
+    With one boat the ego image is the shared image and one per-boat net
+    is the central net, so the same seed trains the same weights."""
+    nets, logs = {}, {}
+    for algorithm in ("ddql", "idql"):
+        cfg = tiny(tmp_path / algorithm, agents=1, algorithm=algorithm, trunk="field", filters=8, conv_layers=2)
+        nets[algorithm] = list(train(cfg).net.state_dict().values())
+        rows = csv.DictReader(open(Path(cfg.run_dir) / "eval.csv"))
+        logs[algorithm] = [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+    assert len(nets["ddql"]) == len(nets["idql"])
+    assert all(torch.equal(a, b) for a, b in zip(nets["ddql"], nets["idql"]))
+    assert logs["ddql"] == logs["idql"] and len(logs["ddql"]) == 2
+
+
 def test_dueling_q_is_value_plus_mean_free_advantage():
     net = DuelingQNet(3, 14, 10, 3, hidden=32)
     x = torch.rand(4, 3, 14, 10)
