@@ -14,10 +14,10 @@ cd "$(dirname "$0")/.."
 MAP=maps/ypacarai_14x10
 RUNS="${RUNS:-runs}"
 
-# The DDQL and dueling policies run on the fully convolutional "field"
-# trunk, and IDQL on the same trunk with one net per boat. They differ from the paper's Table 2 defaults (lr 1e-4,
-# epsilon over 40 %, target copy every 100 episodes) to fit this project's
-# CPU budget; docs/RESULTS.md says why and what it cost.
+# Every policy runs on the fully convolutional "field" trunk (IDQL with
+# one such net per boat). The recipes differ from the paper's Table 2
+# defaults (lr 1e-4, epsilon over 40 %, target copy every 100 episodes) to
+# fit this project's CPU budget; docs/RESULTS.md says why and what it cost.
 FIELD="--trunk field --filters 32 --conv-layers 4 --target-sync-episodes 10"
 # The DDQL policies (session 12): every state the learner visits labelled
 # with the fleet planner's moves (1000 iterations) and DQfD's large-margin
@@ -27,10 +27,11 @@ FIELD="--trunk field --filters 32 --conv-layers 4 --target-sync-episodes 10"
 # (docs/RESULTS.md).
 LABELS="--gamma 0.8 --planner-labels 1000 --legal-moves --margin-weight 3 --lr-schedule cosine --lr-final 2e-5 --eval-episodes 300 --max-seconds 1800 --threads 1"
 DILATED="--dilations 1,2,4,1"
-# The paper's comparison on equal terms (session 12): DDQL, dueling and
-# IDQL with the same field trunk (undilated), episodes, gamma and schedule,
-# no planner labels (docs/RESULTS.md, "The paper's comparison"; the DDQL of
-# that comparison is not shipped: ddql_nN is the labelled one).
+# The paper's comparison on equal terms (sessions 12-13): DDQL, dueling
+# and IDQL with the same field trunk (undilated), episodes, gamma and
+# schedule, no planner labels (docs/RESULTS.md, "The paper's comparison").
+# Its DDQL, cmp_ddql_nN, is written to RUNS only, not exported: ddql_nN is
+# the labelled one.
 EQUAL="--episodes 1000 --gamma 0.8 --legal-moves --lr-schedule cosine --lr-final 2e-5 --eval-episodes 300 --eval-every 100 --threads 1"
 declare -A ARGS=(
     [ddql_n3]="--agents 3 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
@@ -38,21 +39,14 @@ declare -A ARGS=(
     [ddql_n2]="--agents 2 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
     [ddql_n4]="--agents 4 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
     [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1800 $FIELD $DILATED $LABELS"
-    [dueling_n1]="--agents 1 --algorithm dueling $FIELD $EQUAL"
-    [dueling_n2]="--agents 2 --algorithm dueling $FIELD $EQUAL"
-    [dueling_n3]="--agents 3 --algorithm dueling $FIELD $EQUAL"
-    [dueling_n4]="--agents 4 --algorithm dueling $FIELD $EQUAL"
-    [idql_n1]="--agents 1 --algorithm idql $FIELD $EQUAL"
-    [idql_n2]="--agents 2 --algorithm idql $FIELD $EQUAL"
-    [idql_n3]="--agents 3 --algorithm idql $FIELD $EQUAL"
-    [idql_n4]="--agents 4 --algorithm idql $FIELD $EQUAL"
-    # The DDQL of the equal-terms comparison (not exported; the script
-    # writes it to RUNS/cmp_ddql_nN only).
-    [cmp_ddql_n1]="--agents 1 --algorithm ddql $FIELD $EQUAL"
-    [cmp_ddql_n2]="--agents 2 --algorithm ddql $FIELD $EQUAL"
-    [cmp_ddql_n3]="--agents 3 --algorithm ddql $FIELD $EQUAL"
-    [cmp_ddql_n4]="--agents 4 --algorithm ddql $FIELD $EQUAL"
 )
+for n in 1 2 3 4; do
+    for algorithm in dueling idql ddql; do
+        name="${algorithm}_n$n"
+        [ "$algorithm" = ddql ] && name="cmp_ddql_n$n"
+        ARGS[$name]="--agents $n --algorithm $algorithm $FIELD $EQUAL"
+    done
+done
 COMMON="${COMMON:---threads 2 --seed 0 --lr 5e-4 --epsilon-fraction 0.3}"
 
 names=("$@")

@@ -54,6 +54,13 @@ def firmware_sim() -> str:
     return _binary("firmware_sim")
 
 
+def assert_tract_reproduces_the_golden_vectors(model: Path) -> None:
+    """The boat's runtime (`onboard verify-model`, tract) passes on an export."""
+    verify = subprocess.run([_binary("onboard"), "verify-model", str(model), "--runtime", "tract"],
+                            capture_output=True, text=True)
+    assert verify.returncode == 0 and "PASS" in verify.stdout, verify.stdout + verify.stderr
+
+
 def tiny(tmp_path: Path, **over) -> TrainConfig:
     cfg = dict(map_dir=MAP, agents=2, episodes=8, hidden=32, memory=500, eval_every=4, eval_episodes=8,
                target_sync_episodes=4, threads=1, progress=False, run_dir=str(tmp_path / "run"))
@@ -185,9 +192,7 @@ def test_smoke_train_export_and_onnxruntime_reproduces_the_golden_vectors(tmp_pa
     # The boat's runtime reproduces them too: every architecture the trainer
     # can export, whether or not a shipped model uses it (the paper's dense
     # trunk no longer does).
-    verify = subprocess.run([_binary("onboard"), "verify-model", str(model), "--runtime", "tract"],
-                            capture_output=True, text=True)
-    assert verify.returncode == 0 and "PASS" in verify.stdout, verify.stdout + verify.stderr
+    assert_tract_reproduces_the_golden_vectors(model)
 
 
 def test_idql_for_a_single_boat_keeps_the_boat_axis_trains_and_runs_on_the_boat(tmp_path):
@@ -202,9 +207,7 @@ def test_idql_for_a_single_boat_keeps_the_boat_axis_trains_and_runs_on_the_boat(
     model, _ = export_policy(result.net, tmp_path / "models", "idql_one", MAP, 1, result.summary)
     inp = onnx.load(str(model)).graph.input[0]
     assert [d.dim_value for d in inp.type.tensor_type.shape.dim][1:] == [1, 3, 14, 10]
-    verify = subprocess.run([_binary("onboard"), "verify-model", str(model), "--runtime", "tract"],
-                            capture_output=True, text=True)
-    assert verify.returncode == 0 and "PASS" in verify.stdout, verify.stdout + verify.stderr
+    assert_tract_reproduces_the_golden_vectors(model)
 
 
 def test_for_one_boat_idql_is_ddql_step_for_step(tmp_path):
