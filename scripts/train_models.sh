@@ -34,7 +34,8 @@ DILATED="--dilations 1,2,4,1"
 # the labelled one.
 EQUAL="--episodes 1000 --gamma 0.8 --legal-moves --lr-schedule cosine --lr-final 2e-5 --eval-episodes 300 --eval-every 100 --threads 1"
 declare -A ARGS=(
-    [ddql_n3]="--agents 3 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
+    # Session 14: alone on both cores (two threads), 2700 episodes.
+    [ddql_n3]="--agents 3 --algorithm ddql --episodes 2700 $FIELD $DILATED $LABELS --threads 2"
     [ddql_n1]="--agents 1 --algorithm ddql --episodes 1200 $FIELD $DILATED $LABELS"
     [ddql_n2]="--agents 2 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
     [ddql_n4]="--agents 4 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
