@@ -153,6 +153,10 @@ def test_smoke_train_export_and_onnxruntime_reproduces_the_golden_vectors(tmp_pa
     title = learning_curve_title(run)
     assert title.startswith(f"{algorithm.upper()} learning curve · N = {cfg.agents} · map ypacarai_14x10 · seed "), title
     assert f"{trunk} trunk" in title, title
+    # Its legend says how many episodes each evaluation played (the run's setting, not a fixed 100).
+    from trainer_export.train import evaluation_label
+    label = evaluation_label(list(csv.DictReader(open(run / "eval.csv"))))
+    assert label == f"greedy evaluation ({cfg.eval_episodes} episodes)", label
     model, gold = export_policy(result.net, tmp_path / "models", "smoke", MAP, cfg.agents, result.summary)
 
     m = onnx.load(str(model))

@@ -448,6 +448,13 @@ def learning_curve_title(run: Path) -> str:
     return " · ".join(parts)
 
 
+def evaluation_label(evals: list[dict]) -> str:
+    """The legend of a run's periodic evaluations (``eval.csv`` rows): how
+    many greedy episodes each one played."""
+    counts = sorted({int(e["episodes"]) for e in evals})
+    return f"greedy evaluation ({' / '.join(map(str, counts))} episodes)"
+
+
 def plot_learning_curve(run: Path) -> None:
     """``learning_curve.png``: per-episode reward, its 100-episode mean, and
     the periodic greedy evaluations (the paper's Fig. 12)."""
@@ -474,7 +481,7 @@ def plot_learning_curve(run: Path) -> None:
     evals = list(csv.DictReader(open(run / "eval.csv"))) if (run / "eval.csv").exists() else []
     if evals:
         ax.plot([int(e["episode"]) for e in evals], [float(e["r_mean"]) for e in evals], "o-", color="C3",
-                label="greedy evaluation (100 episodes)")
+                label=evaluation_label(evals))
     ax.set_title(learning_curve_title(run), fontsize=10)
     ax.set_xlabel("episode")
     ax.set_ylabel("accumulated reward R (eq. 7)")
