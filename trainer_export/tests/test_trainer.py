@@ -61,6 +61,12 @@ def assert_tract_reproduces_the_golden_vectors(model: Path) -> None:
     assert verify.returncode == 0 and "PASS" in verify.stdout, verify.stdout + verify.stderr
 
 
+def rows_but_wall_time(path: Path) -> list[dict]:
+    """A run's CSV log without its wall-time column (the one column two
+    identical runs may differ in)."""
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(open(path))]
+
+
 def tiny(tmp_path: Path, **over) -> TrainConfig:
     cfg = dict(map_dir=MAP, agents=2, episodes=8, hidden=32, memory=500, eval_every=4, eval_episodes=8,
                target_sync_episodes=4, threads=1, progress=False, run_dir=str(tmp_path / "run"))
@@ -129,8 +135,7 @@ def test_training_is_deterministic_for_a_seed(tmp_path):
     assert not all(torch.equal(a[k], c[k]) for k in a)
     # The episode logs are equal but for the wall time.
     def log(run: str) -> list[dict]:
-        rows = list(csv.DictReader(open(tmp_path / run / "run" / "episodes.csv")))
-        return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+        return rows_but_wall_time(tmp_path / run / "run" / "episodes.csv")
 
     assert log("a") == log("b") and len(log("a")) == 8
 
@@ -223,8 +228,7 @@ def test_for_one_boat_idql_is_ddql_step_for_step(tmp_path):
     for algorithm in ("ddql", "idql"):
         cfg = tiny(tmp_path / algorithm, agents=1, algorithm=algorithm, trunk="field", filters=8, conv_layers=2)
         nets[algorithm] = list(train(cfg).net.state_dict().values())
-        rows = csv.DictReader(open(Path(cfg.run_dir) / "eval.csv"))
-        logs[algorithm] = [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+        logs[algorithm] = rows_but_wall_time(Path(cfg.run_dir) / "eval.csv")
     assert len(nets["ddql"]) == len(nets["idql"])
     assert all(torch.equal(a, b) for a, b in zip(nets["ddql"], nets["idql"]))
     assert logs["ddql"] == logs["idql"] and len(logs["ddql"]) == 2

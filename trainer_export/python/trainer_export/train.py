@@ -449,10 +449,9 @@ def learning_curve_title(run: Path) -> str:
 
 
 def evaluation_label(evals: list[dict]) -> str:
-    """The legend of a run's periodic evaluations (``eval.csv`` rows): how
-    many greedy episodes each one played."""
-    counts = sorted({int(e["episodes"]) for e in evals})
-    return f"greedy evaluation ({' / '.join(map(str, counts))} episodes)"
+    """The legend of a run's periodic evaluations (``eval.csv`` rows, all
+    of one run's setting): how many greedy episodes each one played."""
+    return f"greedy evaluation ({evals[0]['episodes']} episodes)"
 
 
 def plot_learning_curve(run: Path) -> None:
