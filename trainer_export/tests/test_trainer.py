@@ -23,8 +23,8 @@ from trainer_export.export import export_policy
 from trainer_export.nets import ACTIONS, DuelingQNet, FieldQNet, IndependentFieldQNets
 from trainer_export.replay import NStep, Replay
 from trainer_export.evaluate import evaluate
-from trainer_export.train import (TrainConfig, _learning_rate, legal_argmax, make_net, margin_loss, random_legal,
-                                   train)
+from trainer_export.train import (TrainConfig, _learning_rate, evaluation_label, learning_curve_title, legal_argmax,
+                                   make_net, margin_loss, random_legal, train)
 
 REPO = Path(__file__).resolve().parents[2]
 MAP = str(REPO / "maps" / "ypacarai_14x10")
@@ -154,12 +154,10 @@ def test_smoke_train_export_and_onnxruntime_reproduces_the_golden_vectors(tmp_pa
         assert (run / name).exists(), name
     assert len((run / "episodes.csv").read_text().splitlines()) == 1 + cfg.episodes
     # The curve says what it is of without the run folder beside it.
-    from trainer_export.train import learning_curve_title
     title = learning_curve_title(run)
     assert title.startswith(f"{algorithm.upper()} learning curve · N = {cfg.agents} · map ypacarai_14x10 · seed "), title
     assert f"{trunk} trunk" in title, title
     # Its legend says how many episodes each evaluation played (the run's setting, not a fixed 100).
-    from trainer_export.train import evaluation_label
     label = evaluation_label(list(csv.DictReader(open(run / "eval.csv"))))
     assert label == f"greedy evaluation ({cfg.eval_episodes} episodes)", label
     model, gold = export_policy(result.net, tmp_path / "models", "smoke", MAP, cfg.agents, result.summary)
