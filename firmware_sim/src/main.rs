@@ -232,8 +232,10 @@ struct EvaluateArgs {
     world: WorldArgs,
     /// lawnmower, greedy, random, rollout[:SAMPLES] (a planner on the ground
     /// truth: the headroom over greedy), planner[:ITERATIONS] (the boat's
-    /// fleet planner, greedy its warm start), an exported model FILE.onnx,
-    /// or FILE.onnx+planner[:ITERATIONS] (the planner, the network's move a
+    /// fleet planner, greedy its warm start), planner-carry[:ITERATIONS]
+    /// (the same, its last plan carried on as a warm start: a teacher on
+    /// the ground truth, not a boat), an exported model FILE.onnx, or
+    /// FILE.onnx+planner[:ITERATIONS] (the planner, the network's move a
     /// second warm start).
     #[arg(long)]
     policy: String,

@@ -4,7 +4,7 @@
 use onboard::core::baseline::{LawnMower, greedy_moves};
 use onboard::core::capacity::MAX_BOATS;
 use onboard::core::pilot::{Decision, FallbackKind, Lookahead, Pilot, Situation};
-use onboard::core::planner::{PlanRequest, Planner, PlannerConfig, Start};
+use onboard::core::planner::{Plan, PlanRequest, Planner, PlannerConfig, Start};
 use protocol::Move;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -198,10 +198,18 @@ impl SimPolicy for RolloutPolicy {
 /// The boat's fleet planner (`onboard::core::planner`) on the ground
 /// truth's state: what a boat with a perfect view of the fleet decides.
 /// Seeded from the episode seed, so a run is reproducible.
+/// [`PlannerPolicy::carrying`]: a teacher that also offers the plan it
+/// chose one step before as a warm start (a fleet that keeps to its plan;
+/// allowed here, where one view plans for the whole fleet, and never on a
+/// boat).
 #[derive(Debug)]
 pub struct PlannerPolicy {
     planner: Planner,
     seed: u64,
+    carry: bool,
+    /// The plan chosen at step `t` of the episode seeded `seed`, one step
+    /// on: offered at step `t + 1` of that episode only.
+    carried: Option<(u64, u32, Plan)>,
 }
 
 impl PlannerPolicy {
@@ -209,17 +217,36 @@ impl PlannerPolicy {
         PlannerPolicy {
             planner: Planner::new(config),
             seed: 0,
+            carry: false,
+            carried: None,
+        }
+    }
+
+    /// The same planner, its plan carried from step to step.
+    pub fn carrying(config: PlannerConfig) -> PlannerPolicy {
+        PlannerPolicy {
+            carry: true,
+            ..PlannerPolicy::new(config)
         }
     }
 
     pub fn config(&self) -> &PlannerConfig {
         self.planner.config()
     }
+
+    pub fn carries(&self) -> bool {
+        self.carry
+    }
 }
 
 impl SimPolicy for PlannerPolicy {
     fn name(&self) -> String {
-        format!("planner:{}", budget_name(self.planner.config()))
+        let kind = if self.carry {
+            "planner-carry"
+        } else {
+            "planner"
+        };
+        format!("{kind}:{}", budget_name(self.planner.config()))
     }
 
     fn reset(&mut self, _env: &Env, seed: u64) {
@@ -235,13 +262,24 @@ impl SimPolicy for PlannerPolicy {
             failure_probability: env.config().failure_probability as f32,
         };
         let steps_left = env.config().mission_steps.saturating_sub(env.t());
+        // Only the plan of this episode's step before: the key, not a
+        // reset, tells (a batch asks for one step of many episodes).
+        let carried = self
+            .carried
+            .as_ref()
+            .filter(|(seed, t, _)| *seed == self.seed && t.checked_add(1) == Some(env.t()))
+            .map(|(_, _, plan)| *plan);
         let request = PlanRequest {
             steps_left,
             mask: None,
             seed: self.seed,
             first: None,
+            carried: carried.as_ref(),
         };
         self.planner.plan(&start, &request, &mut || false, out);
+        self.carried = self
+            .carry
+            .then(|| (self.seed, env.t(), self.planner.carried()));
     }
 }
 
@@ -280,8 +318,13 @@ fn planner_config(budget: &str) -> Option<PlannerConfig> {
 /// rollouts per move; `rollout:K` for K, at least one) or `planner` (the
 /// boat's fleet planner at its default budget; `planner:I` for I
 /// iterations, `planner:I:H` looking H steps ahead, `planner:I:H:D` step k
-/// weighted D^k).
+/// weighted D^k); `planner-carry` and `planner-carry:…` the same planner
+/// with its plan carried from step to step ([`PlannerPolicy::carrying`]).
 pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
+    if let Some(budget) = name.strip_prefix("planner-carry:") {
+        return planner_config(budget)
+            .map(|c| Box::new(PlannerPolicy::carrying(c)) as Box<dyn SimPolicy>);
+    }
     if let Some(budget) = name.strip_prefix("planner:") {
         return planner_config(budget)
             .map(|c| Box::new(PlannerPolicy::new(c)) as Box<dyn SimPolicy>);
@@ -298,6 +341,7 @@ pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
         "random" => Some(Box::new(RandomPolicy::default())),
         "rollout" => Some(Box::new(RolloutPolicy::new(RolloutPolicy::DEFAULT_SAMPLES))),
         "planner" => Some(Box::new(PlannerPolicy::new(PlannerConfig::default()))),
+        "planner-carry" => Some(Box::new(PlannerPolicy::carrying(PlannerConfig::default()))),
         _ => None,
     }
 }
@@ -429,7 +473,7 @@ pub fn by_name(name: &str, env: &Env) -> Result<Box<dyn SimPolicy>, String> {
     }
     baseline(name).ok_or_else(|| {
         format!(
-            "unknown --policy {name:?}: expected lawnmower, greedy, random, rollout[:SAMPLES ≥ 1], planner[:ITERATIONS[:HORIZON[:DISCOUNT]]], a FILE.onnx or FILE.onnx+planner[:…]"
+            "unknown --policy {name:?}: expected lawnmower, greedy, random, rollout[:SAMPLES ≥ 1], planner[:ITERATIONS[:HORIZON[:DISCOUNT]]], planner-carry[:…], a FILE.onnx or FILE.onnx+planner[:…]"
         )
     })
 }

@@ -41,25 +41,34 @@ fn a_run_in_table_3_form_is_worked_by_hand() {
 
 #[test]
 fn runs_match_the_serial_evaluation_whatever_the_threads() {
+    // The carrying planner too: its plan is carried within an episode and
+    // never into the next, whichever episodes a thread's policy plays.
     let map = common::map14();
     let cfg = EnvConfig::paper(2);
-    let make = |env: &Env| -> Result<Box<dyn SimPolicy>, String> { by_name("planner:50", env) };
-    let one = run_policy(&map, &cfg, &make, 12, 5, 1).unwrap();
-    let three = run_policy(&map, &cfg, &make, 12, 5, 3).unwrap();
-    assert_eq!(one.rewards, three.rewards);
-    assert_eq!(one.mus, three.mus);
-    let mut serial = by_name(
-        "planner:50",
-        &Env::new(map.clone(), cfg.clone(), 5).unwrap(),
-    )
-    .unwrap();
-    let report = evaluate(map, "ypacarai_14x10", cfg, serial.as_mut(), 12, 5).unwrap();
-    let mean = one.rewards.iter().sum::<f32>() / 12.0;
-    assert!(
-        (report.r_mean - mean).abs() < 1e-4,
-        "{} vs {mean}",
-        report.r_mean
-    );
+    for name in ["planner:50", "planner-carry:50"] {
+        let make = |env: &Env| -> Result<Box<dyn SimPolicy>, String> { by_name(name, env) };
+        let one = run_policy(&map, &cfg, &make, 12, 5, 1).unwrap();
+        let three = run_policy(&map, &cfg, &make, 12, 5, 3).unwrap();
+        assert_eq!(one.policy, name);
+        assert_eq!(one.rewards, three.rewards, "{name}");
+        assert_eq!(one.mus, three.mus, "{name}");
+        let mut serial = by_name(name, &Env::new(map.clone(), cfg.clone(), 5).unwrap()).unwrap();
+        let report = evaluate(
+            map.clone(),
+            "ypacarai_14x10",
+            cfg.clone(),
+            serial.as_mut(),
+            12,
+            5,
+        )
+        .unwrap();
+        let mean = one.rewards.iter().sum::<f32>() / 12.0;
+        assert!(
+            (report.r_mean - mean).abs() < 1e-4,
+            "{name}: {} vs {mean}",
+            report.r_mean
+        );
+    }
 }
 
 #[test]

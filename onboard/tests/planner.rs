@@ -4,8 +4,9 @@
 //! promises: the same plan for the same view and seed, never worse than
 //! its warm start, the warm start when the clock runs out, the careful
 //! rule's mask obeyed, an offered first move (the network's) taken as
-//! the warm start when it scores better, and no plan carried from one
-//! step to the next.
+//! the warm start when it scores better, the same for a plan carried
+//! from the step before (a teacher's option), and nothing carried from one
+//! step to the next unless it is offered.
 
 mod common;
 
@@ -147,6 +148,7 @@ fn plan(
         steps_left,
         mask,
         None,
+        None,
         out_of_time,
     )
 }
@@ -160,6 +162,7 @@ fn plan_offered(
     steps_left: u32,
     mask: Option<FirstStepMask<'_>>,
     first: Option<&[Move]>,
+    carried: Option<&Plan>,
     out_of_time: bool,
 ) -> (Vec<Move>, onboard::core::planner::PlanReport) {
     let start = Start {
@@ -175,6 +178,7 @@ fn plan_offered(
         mask,
         seed: 42,
         first,
+        carried,
     };
     let report = planner.plan(&start, &request, &mut || out_of_time, &mut out);
     (out, report)
@@ -225,6 +229,7 @@ fn an_offered_first_move_that_scores_better_is_the_warm_start() {
             2,
             mask,
             Some(&[first]),
+            None,
             false,
         )
     };
@@ -250,6 +255,90 @@ fn an_offered_first_move_that_scores_better_is_the_warm_start() {
 }
 
 #[test]
+fn a_carried_plan_that_scores_better_is_the_warm_start() {
+    // The corridor again, no search: greedy's E, E scores 0.6; the
+    // carried W, W 0.1 + 1.0; the carried W alone, greedy's W after it,
+    // the same.
+    let map = corridor([1.0, 0.1, 0.0, 0.3, 0.3]);
+    let visits = VisitState::new(30);
+    let boats = [boat(1, 3)];
+    let mut planner = Planner::new(PlannerConfig {
+        iterations: 0,
+        horizon: 30,
+        discount: 1.0,
+        failure_probability: 0.0,
+    });
+    let mut carry = |steps: &[&[Move]], mask: Option<FirstStepMask<'_>>| {
+        let carried = plan_of(steps);
+        plan_offered(
+            &mut planner,
+            &map,
+            &visits,
+            &boats,
+            2,
+            mask,
+            None,
+            Some(&carried),
+            false,
+        )
+    };
+    for steps in [&[&[Move::W][..], &[Move::W]][..], &[&[Move::W]]] {
+        let (moves, r) = carry(steps, None);
+        assert_eq!(moves, [Move::W], "{steps:?}");
+        assert_eq!(r.warm, WarmStart::Carried, "{steps:?}");
+        assert!((r.warm_start - 1.1).abs() < 1e-6, "{r:?}");
+    }
+    // A carried plan worse than greedy's (stay, stay: 0) is not taken.
+    let (moves, r) = carry(&[&[Move::Stay], &[Move::Stay]], None);
+    assert_eq!(moves, [Move::E]);
+    assert_eq!(r.warm, WarmStart::Greedy);
+    // Nor one whose first move the careful rule forbids.
+    let mut cells = [false; MAX_CELLS];
+    cells[map.index(Cell::new(1, 2)).unwrap()] = true;
+    let mask = FirstStepMask {
+        boat: 0,
+        cells: &cells,
+    };
+    let (moves, r) = carry(&[&[Move::W], &[Move::W]], Some(mask));
+    assert_eq!(moves, [Move::E]);
+    assert_eq!(r.warm, WarmStart::Greedy);
+}
+
+#[test]
+fn the_plan_carried_on_is_the_chosen_plan_one_step_on() {
+    // Two steps left from the middle of the corridor: the best plan is
+    // W, W (0.1 + 1.0); one step on, what is carried is its second move.
+    let map = corridor([1.0, 0.1, 0.0, 0.3, 0.3]);
+    let visits = VisitState::new(30);
+    let boats = [boat(1, 3)];
+    let mut planner = Planner::new(PlannerConfig {
+        iterations: 300,
+        horizon: 30,
+        discount: 1.0,
+        failure_probability: 0.0,
+    });
+    assert_eq!(planner.carried().len, 0, "nothing planned yet");
+    let (moves, r) = plan(&mut planner, &map, &visits, &boats, 2, None, false);
+    assert_eq!(moves, [Move::W]);
+    assert!((r.objective - 1.1).abs() < 1e-6, "{r:?}");
+    let carried = planner.carried();
+    assert_eq!(carried.len, 1);
+    assert_eq!(carried.moves[0][0], Move::W);
+    // Played from where the fleet now is, it is worth what is left: 1.0.
+    let moved = [boat(1, 2)];
+    let start = Start {
+        map: &map,
+        visits: &visits,
+        t: 1,
+        boats: &moved,
+        failure_probability: 0.0,
+    };
+    let mut rest = carried;
+    let mut scratch = VisitState::new(30);
+    assert!((play(&start, &mut rest, Tail::None, &mut scratch) - 1.0).abs() < 1e-6);
+}
+
+#[test]
 fn nothing_of_the_last_step_is_carried_into_the_next_plan() {
     // A planner that planned step 0 plans step 1 as a fresh planner does:
     // only the view, the seed and the step go in (a plan carried over
@@ -272,6 +361,7 @@ fn nothing_of_the_last_step_is_carried_into_the_next_plan() {
             mask: None,
             seed: 42,
             first: None,
+            carried: None,
         };
         let mut out = vec![Move::Stay; boats.len()];
         let report = planner.plan(&start, &request, &mut || false, &mut out);

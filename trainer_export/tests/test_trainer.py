@@ -403,12 +403,12 @@ def test_with_legal_moves_only_a_run_never_makes_an_illegal_move(tmp_path):
     assert sum(int(r["illegal"]) for r in rows) > 0
 
 
-def _fleet_planner_episodes(seed: int, episodes: int, iterations: int) -> list[float]:
+def _fleet_planner_episodes(seed: int, episodes: int, iterations: int, carry: bool = False) -> list[float]:
     """R of the fleet planner's episodes in a one-environment BatchEnv."""
     env = _env.BatchEnv(MAP, 2, 1, seed)
     totals = []
     while len(totals) < episodes:
-        _, _, _, finished = env.step(env.plan_fleet(iterations, 1))
+        _, _, _, finished = env.step(env.plan_fleet(iterations, 1, carry=carry))
         totals += [f[1] for f in finished]
     return totals
 
@@ -421,13 +421,26 @@ def test_planner_labels_are_the_boats_fleet_planner_and_train(tmp_path):
     # Two threads plan the same moves as one.
     a, b = _env.BatchEnv(MAP, 2, 5, 3), _env.BatchEnv(MAP, 2, 5, 3)
     assert (a.plan_fleet(40, 1) == b.plan_fleet(40, 2)).all()
+    # The carrying teacher is firmware_sim's planner-carry:I, episode for
+    # episode (its plan carried within an episode, never into the next),
+    # and it does plan otherwise than the planner that starts afresh.
+    carried = _env.evaluate_baseline(MAP, 2, "planner-carry:40", episodes=3, seed=5)
+    ours_carried = _fleet_planner_episodes(5, 3, 40, carry=True)
+    assert np.mean(ours_carried) == pytest.approx(carried["r_mean"], abs=1e-3)
+    assert ours_carried != ours
     # A labelled run trains (the margin loss next to the TD loss) and says so.
     cfg = tiny(tmp_path, trunk="field", filters=4, conv_layers=2, episodes=3, planner_labels=20, eval_every=100)
     summary = train(cfg).summary
     assert summary["hyperparameters"]["planner_labels"] == 20
     assert summary["gradient_steps"] > 0
+    # Labelled by the carrying teacher, too.
+    summary = train(dataclasses.replace(cfg, planner_labels_carry=True, run_dir=str(tmp_path / "carry"))).summary
+    assert summary["hyperparameters"]["planner_labels_carry"] is True
+    assert summary["gradient_steps"] > 0
     with pytest.raises(ValueError, match="planner labels -1"):
         train(tiny(tmp_path / "x", planner_labels=-1))
+    with pytest.raises(ValueError, match="planner labels carry"):
+        train(tiny(tmp_path / "y", planner_labels_carry=True))
     with pytest.raises(ValueError, match="for ddql and dueling"):
         train(tiny(tmp_path / "y", algorithm="idql", planner_labels=10))
 

@@ -225,6 +225,9 @@ impl<P: Policy> Pilot<P> {
             mask,
             seed: *seed,
             first,
+            // Nothing of the last step: boats that once disagreed must
+            // plan alike again on equal views.
+            carried: None,
         };
         let report = planner.plan(&start, &request, out_of_time, &mut out[..n]);
         Decision::Planner {

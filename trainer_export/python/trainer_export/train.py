@@ -71,6 +71,12 @@ class TrainConfig:
     #: large-margin loss: for each boat, max_a [Q(s, a) + margin·(a ≠ a_E)]
     #: − Q(s, a_E), a_E the planner's move (Hester et al., AAAI 2018).
     planner_labels: int = 0
+    #: Those labels from a planner that also offers the plan it chose at
+    #: the episode's step before as a warm start (``firmware_sim``'s
+    #: ``planner-carry``): a teacher that keeps to its plan. It plans on
+    #: the ground truth, one view for the whole fleet, so nothing can plan
+    #: apart; the boats' own planner never carries a plan.
+    planner_labels_carry: bool = False
     #: The margin of that loss and its weight next to the TD loss.
     margin: float = 0.8
     margin_weight: float = 1.0
@@ -291,6 +297,8 @@ def train(cfg: TrainConfig) -> TrainResult:
     if cfg.planner_labels < 0 or cfg.margin < 0 or cfg.margin_weight < 0:
         raise ValueError(f"planner labels {cfg.planner_labels}, margin {cfg.margin}, margin weight "
                          f"{cfg.margin_weight}: expected ≥ 0")
+    if cfg.planner_labels_carry and not cfg.planner_labels:
+        raise ValueError("planner labels carry: expected planner labels > 0 (the planner whose plan is carried)")
     if cfg.planner_labels and cfg.algorithm == "idql":
         raise ValueError("planner labels: for ddql and dueling (one net commanding the fleet)")
 
@@ -360,7 +368,7 @@ def train(cfg: TrainConfig) -> TrainResult:
                 actions = np.where(demo[:, None], planned, actions).astype(np.int64)
             labels = None
             if cfg.planner_labels:
-                labels = env.plan_fleet(cfg.planner_labels, cfg.threads)
+                labels = env.plan_fleet(cfg.planner_labels, cfg.threads, carry=cfg.planner_labels_carry)
                 labels = np.where(labels == ACTIONS, -1, labels).astype(np.int64)
             next_obs, rewards, dones, finished = env.step(actions)
             env_steps += cfg.envs

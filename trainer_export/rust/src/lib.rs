@@ -189,13 +189,17 @@ impl PyBatchEnv {
     /// stay): what a boat with the ground truth's view decides with
     /// `iterations` per decision (`firmware_sim evaluate --policy
     /// planner:I` in the same episode), the environments split over
-    /// `jobs` threads.
-    #[pyo3(signature = (iterations, jobs=2))]
+    /// `jobs` threads. With `carry`, each environment's planner also
+    /// offers the plan it chose at the episode's step before as a warm
+    /// start (`planner-carry:I`): a teacher that keeps to its plan, which
+    /// only one view of the whole fleet may be.
+    #[pyo3(signature = (iterations, jobs=2, carry=false))]
     fn plan_fleet<'py>(
         &mut self,
         py: Python<'py>,
         iterations: u32,
         jobs: usize,
+        carry: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let (b, n) = (self.inner.len(), self.inner.agents());
         let config = PlannerConfig {
@@ -206,9 +210,14 @@ impl PyBatchEnv {
             || self
                 .planners
                 .first()
-                .is_some_and(|p| p.config().iterations != iterations)
+                .is_some_and(|p| p.config().iterations != iterations || p.carries() != carry)
         {
-            self.planners = (0..b).map(|_| PlannerPolicy::new(config)).collect();
+            let make = if carry {
+                PlannerPolicy::carrying
+            } else {
+                PlannerPolicy::new
+            };
+            self.planners = (0..b).map(|_| make(config)).collect();
         }
         let mut out = vec![0i64; b * n];
         let (inner, planners) = (&self.inner, &mut self.planners);

@@ -10,10 +10,13 @@
 //! step under the careful rule's mask when the view is uncertain), or a
 //! joint first move the caller offers (the network's) with the greedy rule
 //! after it, whichever scores better; then late-acceptance hill climbing
-//! (Burke & Bykov) over joint plans. Nothing but the view, the mission's
-//! seed and the step goes in: no plan is carried from step to step, since
-//! two boats whose views differed once would then plan apart on equal
-//! views. Each iteration changes one boat's move at one step and
+//! (Burke & Bykov) over joint plans. On a boat nothing but the view, the
+//! mission's seed and the step goes in: no plan is carried from step to
+//! step, since two boats whose views differed once would then plan apart
+//! on equal views. A teacher that plans from the ground truth alone (one
+//! view, nothing to disagree with) may offer the plan it chose one step
+//! before ([`Planner::carried`]) as a third warm start: a fleet that keeps
+//! to its plan instead of re-deciding it from scratch. Each iteration changes one boat's move at one step and
 //! either keeps the rest of the plan, lets that boat or the whole fleet
 //! re-plan greedily after it, or swaps two of its consecutive moves. The
 //! best plan found is returned: never worse than the warm start on the
@@ -90,6 +93,11 @@ pub struct PlanRequest<'a> {
     /// A joint first move to warm-start from (one per boat, e.g. the
     /// network's), the greedy rule after it; `None`: greedy only.
     pub first: Option<&'a [Move]>,
+    /// The plan chosen one step before, one step on ([`Planner::carried`]),
+    /// the greedy rule after its end: a third warm start. For a teacher on
+    /// the ground truth only; a boat passes `None` (see the module's
+    /// documentation).
+    pub carried: Option<&'a Plan>,
 }
 
 /// Which warm start the search began from.
@@ -99,6 +107,8 @@ pub enum WarmStart {
     Greedy,
     /// The offered first move ([`PlanRequest::first`]), then greedy.
     Offered,
+    /// The plan carried from the step before ([`PlanRequest::carried`]).
+    Carried,
 }
 
 /// What a search did.
@@ -226,6 +236,28 @@ impl Planner {
                 which = WarmStart::Offered;
             }
         }
+        // The carried plan, as far as it reaches, greedy after it.
+        if let Some(carried) = request.carried
+            && carried.len > 0
+            && !mask.is_some_and(|m| m.blocks(map, start, carried.moves[0][m.boat]))
+        {
+            let keep = carried.len.min(len);
+            let mut kept = Plan::empty();
+            kept.len = len;
+            kept.moves[..keep].copy_from_slice(&carried.moves[..keep]);
+            let value = play_discounted(
+                start,
+                &mut kept,
+                Tail::Fleet { from: keep },
+                discount,
+                &mut self.visits,
+            );
+            if value > warm_start {
+                warm = kept;
+                warm_start = value;
+                which = WarmStart::Carried;
+            }
+        }
         self.current = warm;
         let mut now = warm_start;
         self.best = self.current;
@@ -298,10 +330,24 @@ impl Planner {
             }
             history[slot] = now;
         }
-        let chosen = if report.timed_out { warm } else { self.best };
-        out[..n].copy_from_slice(&chosen.moves[0][..n]);
-        report.objective = if report.timed_out { warm_start } else { best };
+        if report.timed_out {
+            self.best = warm;
+            best = warm_start;
+        }
+        out[..n].copy_from_slice(&self.best.moves[0][..n]);
+        report.objective = best;
         report
+    }
+
+    /// The plan the last [`Planner::plan`] chose, one step on: its moves
+    /// from the second step, one step shorter (empty after a one-step plan
+    /// or before any). What a teacher offers as [`PlanRequest::carried`]
+    /// at the next step of the same episode.
+    pub fn carried(&self) -> Plan {
+        let mut next = Plan::empty();
+        next.len = self.best.len.saturating_sub(1);
+        next.moves[..next.len].copy_from_slice(&self.best.moves[1..=next.len]);
+        next
     }
 }
 
