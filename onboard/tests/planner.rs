@@ -207,19 +207,26 @@ fn the_planner_goes_the_long_way_to_the_best_cell() {
     assert_eq!(report.horizon, 2);
 }
 
-#[test]
-fn an_offered_first_move_that_scores_better_is_the_warm_start() {
-    // The corridor above with no search at all: greedy's E then E scores
-    // 0.6; the offered W, then greedy's W to the west end, 0.1 + 1.0.
+/// The corridor from its middle, two steps left, and a planner that does
+/// no search at all: greedy's E then E scores 0.6, W then W (0.1 + 1.0)
+/// 1.1, and a mask that keeps the boat out of the cell to its west.
+fn warm_start_scene() -> (Map, VisitState, [Boat; 1], Planner, [bool; MAX_CELLS]) {
     let map = corridor([1.0, 0.1, 0.0, 0.3, 0.3]);
-    let visits = VisitState::new(30);
-    let boats = [boat(1, 3)];
-    let mut planner = Planner::new(PlannerConfig {
+    let planner = Planner::new(PlannerConfig {
         iterations: 0,
         horizon: 30,
         discount: 1.0,
         failure_probability: 0.0,
     });
+    let mut west = [false; MAX_CELLS];
+    west[map.index(Cell::new(1, 2)).unwrap()] = true;
+    (map, VisitState::new(30), [boat(1, 3)], planner, west)
+}
+
+#[test]
+fn an_offered_first_move_that_scores_better_is_the_warm_start() {
+    // The offered W, then greedy's W to the west end.
+    let (map, visits, boats, mut planner, west) = warm_start_scene();
     let mut offer = |first: Move, mask: Option<FirstStepMask<'_>>| {
         plan_offered(
             &mut planner,
@@ -243,11 +250,9 @@ fn an_offered_first_move_that_scores_better_is_the_warm_start() {
     assert_eq!(r.warm, WarmStart::Greedy);
     assert!((r.warm_start - 0.6).abs() < 1e-6, "{r:?}");
     // The careful rule's mask forbids the offered move: not taken.
-    let mut cells = [false; MAX_CELLS];
-    cells[map.index(Cell::new(1, 2)).unwrap()] = true;
     let mask = FirstStepMask {
         boat: 0,
-        cells: &cells,
+        cells: &west,
     };
     let (moves, r) = offer(Move::W, Some(mask));
     assert_eq!(moves, [Move::E]);
@@ -256,18 +261,9 @@ fn an_offered_first_move_that_scores_better_is_the_warm_start() {
 
 #[test]
 fn a_carried_plan_that_scores_better_is_the_warm_start() {
-    // The corridor again, no search: greedy's E, E scores 0.6; the
-    // carried W, W 0.1 + 1.0; the carried W alone, greedy's W after it,
-    // the same.
-    let map = corridor([1.0, 0.1, 0.0, 0.3, 0.3]);
-    let visits = VisitState::new(30);
-    let boats = [boat(1, 3)];
-    let mut planner = Planner::new(PlannerConfig {
-        iterations: 0,
-        horizon: 30,
-        discount: 1.0,
-        failure_probability: 0.0,
-    });
+    // The carried W, W; the carried W alone, greedy's W after it, the
+    // same.
+    let (map, visits, boats, mut planner, west) = warm_start_scene();
     let mut carry = |steps: &[&[Move]], mask: Option<FirstStepMask<'_>>| {
         let carried = plan_of(steps);
         plan_offered(
@@ -293,11 +289,9 @@ fn a_carried_plan_that_scores_better_is_the_warm_start() {
     assert_eq!(moves, [Move::E]);
     assert_eq!(r.warm, WarmStart::Greedy);
     // Nor one whose first move the careful rule forbids.
-    let mut cells = [false; MAX_CELLS];
-    cells[map.index(Cell::new(1, 2)).unwrap()] = true;
     let mask = FirstStepMask {
         boat: 0,
-        cells: &cells,
+        cells: &west,
     };
     let (moves, r) = carry(&[&[Move::W], &[Move::W]], Some(mask));
     assert_eq!(moves, [Move::E]);

@@ -215,48 +215,41 @@ impl Planner {
             &mut self.visits,
         );
         let mut which = WarmStart::Greedy;
-        // The offered first move, greedy after it (unless the mask forbids it).
+        // Another warm start, `from` its first steps on greedy: kept if
+        // it scores better.
+        let mut consider = |mut plan: Plan, from: usize, kind: WarmStart| {
+            let tail = Tail::Fleet { from };
+            let value = play_discounted(start, &mut plan, tail, discount, &mut self.visits);
+            if value > warm_start {
+                warm = plan;
+                warm_start = value;
+                which = kind;
+            }
+        };
+        // Whether the careful rule's mask forbids a joint first move.
+        let blocked = |first: &[Move]| {
+            mask.is_some_and(|m| first.get(m.boat).is_some_and(|&f| m.blocks(map, start, f)))
+        };
+        // The offered first move (unless the mask forbids it).
         if let Some(first) = request.first
             && first.len() >= n
-            && !mask.is_some_and(|m| m.blocks(map, start, first[m.boat]))
+            && !blocked(first)
         {
             let mut offered = Plan::empty();
             offered.len = len;
             offered.moves[0][..n].copy_from_slice(&first[..n]);
-            let value = play_discounted(
-                start,
-                &mut offered,
-                Tail::Fleet { from: 1 },
-                discount,
-                &mut self.visits,
-            );
-            if value > warm_start {
-                warm = offered;
-                warm_start = value;
-                which = WarmStart::Offered;
-            }
+            consider(offered, 1, WarmStart::Offered);
         }
-        // The carried plan, as far as it reaches, greedy after it.
+        // The carried plan, as far as it reaches (the same).
         if let Some(carried) = request.carried
             && carried.len > 0
-            && !mask.is_some_and(|m| m.blocks(map, start, carried.moves[0][m.boat]))
+            && !blocked(&carried.moves[0])
         {
             let keep = carried.len.min(len);
             let mut kept = Plan::empty();
             kept.len = len;
             kept.moves[..keep].copy_from_slice(&carried.moves[..keep]);
-            let value = play_discounted(
-                start,
-                &mut kept,
-                Tail::Fleet { from: keep },
-                discount,
-                &mut self.visits,
-            );
-            if value > warm_start {
-                warm = kept;
-                warm_start = value;
-                which = WarmStart::Carried;
-            }
+            consider(kept, keep, WarmStart::Carried);
         }
         self.current = warm;
         let mut now = warm_start;
