@@ -234,6 +234,7 @@ impl PlannerPolicy {
         self.planner.config()
     }
 
+    /// Whether it carries its plan from step to step.
     pub fn carries(&self) -> bool {
         self.carry
     }
