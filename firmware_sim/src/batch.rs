@@ -323,8 +323,9 @@ impl BatchEnv {
 impl BatchEnv {
     /// The fleet planner's move codes for every environment into `out`
     /// (`[batch, agents]`, 8 = stay), `planners[k]` planning environment
-    /// `k` with its episode's seed (a carrying one, [`PlannerPolicy::carrying`],
-    /// also offers its plan of that episode's step before). The environments are split over `jobs` threads; the
+    /// `k` with its episode's seed (a carrying one,
+    /// [`PlannerPolicy::carrying`], also offers its plan of that episode's
+    /// step before). The environments are split over `jobs` threads; the
     /// moves do not depend on `jobs`.
     pub fn planner_moves(
         &self,

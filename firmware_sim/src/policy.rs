@@ -269,13 +269,13 @@ impl SimPolicy for PlannerPolicy {
             .carried
             .as_ref()
             .filter(|(seed, t, _)| *seed == self.seed && t.checked_add(1) == Some(env.t()))
-            .map(|(_, _, plan)| *plan);
+            .map(|(_, _, plan)| plan);
         let request = PlanRequest {
             steps_left,
             mask: None,
             seed: self.seed,
             first: None,
-            carried: carried.as_ref(),
+            carried,
         };
         self.planner.plan(&start, &request, &mut || false, out);
         self.carried = self

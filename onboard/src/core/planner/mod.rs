@@ -12,15 +12,15 @@
 //! after it, whichever scores better; then late-acceptance hill climbing
 //! (Burke & Bykov) over joint plans. On a boat nothing but the view, the
 //! mission's seed and the step goes in: no plan is carried from step to
-//! step, since two boats whose views differed once would then plan apart
-//! on equal views. A teacher that plans from the ground truth alone (one
-//! view, nothing to disagree with) may offer the plan it chose one step
-//! before ([`Planner::carried`]) as a third warm start: a fleet that keeps
-//! to its plan instead of re-deciding it from scratch. Each iteration changes one boat's move at one step and
-//! either keeps the rest of the plan, lets that boat or the whole fleet
-//! re-plan greedily after it, or swaps two of its consecutive moves. The
-//! best plan found is returned: never worse than the warm start on the
-//! objective.
+//! step, since two boats whose views differed once would then plan apart on
+//! equal views. A teacher that plans from the ground truth alone (one view,
+//! nothing to disagree with) may offer the plan it chose one step before
+//! ([`Planner::carried`]) as a third warm start: a fleet that keeps to its
+//! plan instead of re-deciding it from scratch. Each iteration changes one
+//! boat's move at one step and either keeps the rest of the plan, lets that
+//! boat or the whole fleet re-plan greedily after it, or swaps two of its
+//! consecutive moves. The best plan found is returned: never worse than the
+//! warm start on the objective.
 //!
 //! No heap: a [`Planner`] holds its plans and scratch (under 16 KiB).
 
