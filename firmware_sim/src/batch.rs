@@ -325,18 +325,25 @@ impl BatchEnv {
     /// (`[batch, agents]`, 8 = stay), `planners[k]` planning environment
     /// `k` with its episode's seed (a carrying one,
     /// [`PlannerPolicy::carrying`], also offers its plan of that episode's
-    /// step before). The environments are split over `jobs` threads; the
-    /// moves do not depend on `jobs`.
+    /// step before). With `values` (`[batch, agents, 8]`), also what each
+    /// first move of each boat is worth to that plan
+    /// ([`PlannerPolicy::first_move_values`]). The environments are split
+    /// over `jobs` threads; nothing depends on `jobs`.
     pub fn planner_moves(
         &self,
         planners: &mut [PlannerPolicy],
         jobs: usize,
         out: &mut [i64],
+        values: Option<&mut [f32]>,
     ) -> Result<(), BatchError> {
         let n = self.agents();
         check("moves", self.len() * n, out.len())?;
         check("planners", self.len(), planners.len())?;
+        if let Some(values) = values.as_deref() {
+            check("move values", self.len() * n * 8, values.len())?;
+        }
         let per = self.len().div_ceil(jobs.max(1)).max(1);
+        let mut value_chunks = values.map(|v| v.chunks_mut(per * n * 8));
         std::thread::scope(|s| {
             for ((envs, seeds), (planners, out)) in self
                 .envs
@@ -344,12 +351,21 @@ impl BatchEnv {
                 .zip(self.episode_seeds.chunks(per))
                 .zip(planners.chunks_mut(per).zip(out.chunks_mut(per * n)))
             {
+                let mut values = value_chunks.as_mut().and_then(|c| c.next());
                 s.spawn(move || {
                     let mut moves = [Move::Stay; onboard::core::capacity::MAX_BOATS];
+                    let mut rows = [[f32::NAN; 8]; onboard::core::capacity::MAX_BOATS];
                     for (k, (env, planner)) in envs.iter().zip(planners.iter_mut()).enumerate() {
                         planner.reset(env, seeds[k]);
                         planner.act(env, &mut moves[..n]);
                         write_codes(&moves[..n], &mut out[k * n..(k + 1) * n]);
+                        if let Some(values) = values.as_deref_mut() {
+                            planner.first_move_values(env, &mut rows[..n]);
+                            let slot = &mut values[k * n * 8..(k + 1) * n * 8];
+                            for (chunk, row) in slot.chunks_mut(8).zip(&rows[..n]) {
+                                chunk.copy_from_slice(row);
+                            }
+                        }
                     }
                 });
             }

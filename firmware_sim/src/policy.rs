@@ -238,6 +238,24 @@ impl PlannerPolicy {
     pub fn carries(&self) -> bool {
         self.carry
     }
+
+    /// What each first move of each boat is worth to the plan the last
+    /// [`SimPolicy::act`] chose in `env` (`out[i][a]`, `Move::ACTIONS`
+    /// order; see [`Planner::first_move_values`]).
+    pub fn first_move_values(&mut self, env: &Env, out: &mut [[f32; 8]]) {
+        self.planner.first_move_values(&start(env), out);
+    }
+}
+
+/// Where the fleet stands in `env`, as the planner sees it.
+fn start(env: &Env) -> Start<'_> {
+    Start {
+        map: env.map(),
+        visits: env.visits(),
+        t: env.t(),
+        boats: env.boats(),
+        failure_probability: env.config().failure_probability as f32,
+    }
 }
 
 impl SimPolicy for PlannerPolicy {
@@ -255,13 +273,7 @@ impl SimPolicy for PlannerPolicy {
     }
 
     fn act(&mut self, env: &Env, out: &mut [Move]) {
-        let start = Start {
-            map: env.map(),
-            visits: env.visits(),
-            t: env.t(),
-            boats: env.boats(),
-            failure_probability: env.config().failure_probability as f32,
-        };
+        let start = start(env);
         let steps_left = env.config().mission_steps.saturating_sub(env.t());
         // Only the plan of this episode's step before: the key, not a
         // reset, tells (a batch asks for one step of many episodes).

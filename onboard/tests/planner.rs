@@ -6,7 +6,8 @@
 //! rule's mask obeyed, an offered first move (the network's) taken as
 //! the warm start when it scores better, the same for a plan carried
 //! from the step before (a teacher's option), and nothing carried from one
-//! step to the next unless it is offered.
+//! step to the next unless it is offered, and what each first move of a
+//! boat is worth to the chosen plan (a teacher's richer labels).
 
 mod common;
 
@@ -330,6 +331,58 @@ fn the_plan_carried_on_is_the_chosen_plan_one_step_on() {
     let mut rest = carried;
     let mut scratch = VisitState::new(30);
     assert!((play(&start, &mut rest, Tail::None, &mut scratch) - 1.0).abs() < 1e-6);
+}
+
+#[test]
+fn each_first_move_is_worth_the_best_plan_that_starts_with_it() {
+    // Two steps left from the middle of the corridor (importances 1.0,
+    // 0.1, here 0.0, 0.3, 0.3), no failures: W then W is the plan (1.1);
+    // E is worth E then E (0.6; E then W back is 0.3); each of the six
+    // moves onto land is −5 where the boat stays, then E (0.3): −4.7.
+    let map = corridor([1.0, 0.1, 0.0, 0.3, 0.3]);
+    let visits = VisitState::new(30);
+    let mut planner = Planner::new(PlannerConfig {
+        iterations: 300,
+        horizon: 30,
+        discount: 1.0,
+        failure_probability: 0.0,
+    });
+    let start = |boats| Start {
+        map: &map,
+        visits: &visits,
+        t: 0,
+        boats,
+        failure_probability: 0.0,
+    };
+    let mut values = [[0.0f32; 8]; 2];
+    let alone = [boat(1, 3)];
+    planner.first_move_values(&start(&alone), &mut values[..1]);
+    assert!(values[0].iter().all(|v| v.is_nan()), "nothing planned yet");
+    let (moves, _) = plan(&mut planner, &map, &visits, &alone, 2, None, false);
+    assert_eq!(moves, [Move::W]);
+    planner.first_move_values(&start(&alone), &mut values[..1]);
+    for (m, v) in Move::ACTIONS.into_iter().zip(values[0]) {
+        let expected = match m {
+            Move::W => 1.1,
+            Move::E => 0.6,
+            _ => -4.7,
+        };
+        assert!(
+            (v - expected).abs() < 1e-5,
+            "{m:?}: {v}, expected {expected}"
+        );
+    }
+    // A dead boat (at the east end, out of the plan's way) has no moves
+    // to value.
+    let mut dead = boat(1, 5);
+    dead.dead = true;
+    let pair = [boat(1, 3), dead];
+    plan(&mut planner, &map, &visits, &pair, 2, None, false);
+    planner.first_move_values(&start(&pair), &mut values);
+    assert!(
+        (values[0][Move::ACTIONS.iter().position(|&m| m == Move::W).unwrap()] - 1.1).abs() < 1e-5
+    );
+    assert!(values[1].iter().all(|v| v.is_nan()), "{:?}", values[1]);
 }
 
 #[test]

@@ -23,8 +23,8 @@ from trainer_export.export import export_policy
 from trainer_export.nets import ACTIONS, DuelingQNet, FieldQNet, IndependentFieldQNets
 from trainer_export.replay import NStep, Replay
 from trainer_export.evaluate import evaluate
-from trainer_export.train import (TrainConfig, _learning_rate, evaluation_label, learning_curve_title, legal_argmax,
-                                   make_net, margin_loss, random_legal, train)
+from trainer_export.train import (TrainConfig, _learning_rate, evaluation_label, graded_margins, learning_curve_title,
+                                   legal_argmax, make_net, margin_loss, random_legal, train)
 
 REPO = Path(__file__).resolve().parents[2]
 MAP = str(REPO / "maps" / "ypacarai_14x10")
@@ -352,6 +352,46 @@ def test_demonstration_episodes_are_the_rollout_planners_episodes(tmp_path):
         _env.BatchEnv(MAP, 2, 1, 0).plan(0)
 
 
+def test_a_first_move_is_worth_the_reward_the_environment_pays_for_it():
+    # One step left and no failures: what boat i's move a is worth to the
+    # plan is the fleet's reward for the planned joint move with boat i's
+    # changed to a — paid by the environment itself, stepped afresh from
+    # the same seed.
+    for seed in range(3):
+        env = _env.BatchEnv(MAP, 2, 1, seed, failure_probability=0.0, mission_steps=1)
+        moves, values = env.plan_fleet(40, 1, values=True)
+        assert values.shape == (1, 2, 8) and values.dtype == np.float32
+        for i in range(2):
+            for a in range(8):
+                joint = moves.copy()
+                joint[0, i] = a
+                fresh = _env.BatchEnv(MAP, 2, 1, seed, failure_probability=0.0, mission_steps=1)
+                _, rewards, _, _ = fresh.step(joint)
+                assert values[0, i, a] == pytest.approx(float(rewards.sum()), abs=1e-5), (seed, i, a)
+    # Asked without values, the moves alone, the same moves.
+    again = _env.BatchEnv(MAP, 2, 1, 0, failure_probability=0.0, mission_steps=1)
+    assert (again.plan_fleet(40, 1) == _env.BatchEnv(MAP, 2, 1, 0, failure_probability=0.0,
+                                                      mission_steps=1).plan_fleet(40, 1, values=True)[0]).all()
+
+
+def test_graded_margins_worked_by_hand():
+    # Label 2 worth 3.0; the others 2.9 (a near tie: 0.1), 1.0 (a gap of 2,
+    # capped at 0.8), 3.5 (worth more by this bound: 0) and NaN (unknown:
+    # the cap). An unlabelled row (-1) gets the cap everywhere.
+    values = np.array([[[2.9, 1.0, 3.0, 3.5, np.nan, 3.0, 2.5, 2.2],
+                        [0.0] * 8]], np.float32)
+    got = graded_margins(np.array([[2, -1]]), values, 0.8)
+    np.testing.assert_allclose(got[0, 0], [0.1, 0.8, 0.0, 0.0, 0.8, 0.0, 0.5, 0.8], atol=1e-6)
+    np.testing.assert_allclose(got[0, 1], [0.8] * 8)
+    # As the loss's margins: boat 0's Q-values 1.0 at the label, 0.95 at a
+    # near tie (margin 0.1), 0.0 elsewhere: max(0.95 + 0.1, 1.0, ...) − 1.0.
+    q = torch.tensor([[[0.95, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]]])
+    loss = margin_loss(q, torch.tensor([[2]]), torch.from_numpy(got[:, :1]))
+    assert loss.item() == pytest.approx(0.05, abs=1e-6)
+    # The fixed margin would have asked 0.95 + 0.8 − 1.0.
+    assert margin_loss(q, torch.tensor([[2]]), 0.8).item() == pytest.approx(0.75, abs=1e-6)
+
+
 def test_margin_loss_is_dqfd_worked_by_hand():
     # One sample, two boats, three actions. Boat 0's label is action 1:
     # max(1 + 0.8, 2, 0.5 + 0.8) - 2 = 0 (the label leads by more than
@@ -437,6 +477,12 @@ def test_planner_labels_are_the_boats_fleet_planner_and_train(tmp_path):
     summary = train(dataclasses.replace(cfg, planner_labels_carry=True, run_dir=str(tmp_path / "carry"))).summary
     assert summary["hyperparameters"]["planner_labels_carry"] is True
     assert summary["gradient_steps"] > 0
+    # And with each move's margin graded by the planner's objective.
+    summary = train(dataclasses.replace(cfg, graded_margin=True, run_dir=str(tmp_path / "graded"))).summary
+    assert summary["hyperparameters"]["graded_margin"] is True
+    assert summary["gradient_steps"] > 0
+    with pytest.raises(ValueError, match="graded margin"):
+        train(tiny(tmp_path / "z", graded_margin=True))
     with pytest.raises(ValueError, match="planner labels -1"):
         train(tiny(tmp_path / "x", planner_labels=-1))
     with pytest.raises(ValueError, match="planner labels carry"):

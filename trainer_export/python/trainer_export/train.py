@@ -80,6 +80,12 @@ class TrainConfig:
     #: The margin of that loss and its weight next to the TD loss.
     margin: float = 0.8
     margin_weight: float = 1.0
+    #: Each move's margin from the planner's objective instead: the gap
+    #: between what the planner's move and this move are worth to its plan
+    #: as the boat's first move, capped at ``margin`` — a near-equal move
+    #: is not pushed a full margin below the label (the fixed margin's
+    #: noise where the planner's choice is a near tie).
+    graded_margin: bool = False
     #: Explore and bootstrap over legal moves only (those that stay on the
     #: water), as the boats act: a random move is drawn among them, and the
     #: double-DQN target's argmax at s' is taken among them (the paper: all
@@ -209,19 +215,33 @@ def make_net(cfg: TrainConfig, image_shape) -> torch.nn.Module:
     return arch(c, h, w, cfg.agents, filters=cfg.filters, hidden=cfg.hidden)
 
 
-def margin_loss(q_all: torch.Tensor, label: torch.Tensor, margin: float) -> torch.Tensor:
-    """DQfD's large-margin loss, per boat: ``max_a [Q(s,a) + margin·(a ≠
+def margin_loss(q_all: torch.Tensor, label: torch.Tensor, margin: float | torch.Tensor) -> torch.Tensor:
+    """DQfD's large-margin loss, per boat: ``max_a [Q(s,a) + margin(a)·(a ≠
     a_E)] − Q(s, a_E)``, averaged over the (sample, boat) pairs that have
-    a label (``label`` ≥ 0); 0 when none has. ``q_all``: [B, N, actions]."""
+    a label (``label`` ≥ 0); 0 when none has. ``q_all``: [B, N, actions];
+    ``margin``: one for every move, or one per move ([B, N, actions])."""
     has = label >= 0
     if not bool(has.any()):
         return q_all.sum() * 0.0
     safe = label.clamp(min=0)
-    bonus = torch.full_like(q_all, margin)
+    bonus = torch.zeros_like(q_all) + margin
     bonus.scatter_(2, safe.unsqueeze(2), 0.0)
     worst = (q_all + bonus).max(dim=2).values  # [B, N]
     expert = q_all.gather(2, safe.unsqueeze(2)).squeeze(2)
     return (worst - expert)[has].mean()
+
+
+def graded_margins(label: np.ndarray, values: np.ndarray, cap: float) -> np.ndarray:
+    """Each move's margin below the label: ``min(cap, V(label) − V(move))``
+    and at least 0, ``values`` [..., 8] what each move is worth to the
+    planner's plan; ``cap`` where a value is unknown (NaN) and for rows
+    without a label (``label`` < 0: unused by the loss)."""
+    safe = np.clip(label, 0, None)[..., None]
+    chosen = np.take_along_axis(values, safe, axis=-1)
+    gap = np.clip(chosen - values, 0.0, cap)
+    gap = np.where(np.isnan(gap), cap, gap)
+    np.put_along_axis(gap, safe, 0.0, axis=-1)
+    return np.where(label[..., None] < 0, cap, gap).astype(np.float32)
 
 
 def legal_argmax(q: torch.Tensor, legal: torch.Tensor) -> torch.Tensor:
@@ -241,7 +261,7 @@ def random_legal(rng: np.random.Generator, legal: np.ndarray) -> np.ndarray:
 
 
 def _gradient_step(net, target, optimiser, replay: Replay, cfg: TrainConfig) -> float:
-    s, a, r, s2, done, discount, label, legal2 = replay.sample(cfg.batch_size)
+    s, a, r, s2, done, discount, label, legal2, margins = replay.sample(cfg.batch_size)
     q_all = net(s)
     q = q_all.gather(2, a.unsqueeze(2)).squeeze(2)  # [B, N]
     with torch.no_grad():
@@ -253,7 +273,8 @@ def _gradient_step(net, target, optimiser, replay: Replay, cfg: TrainConfig) -> 
         y = r + (discount * (1.0 - done)).unsqueeze(1) * next_q
     loss = F.smooth_l1_loss(q, y)
     if cfg.planner_labels:
-        loss = loss + cfg.margin_weight * margin_loss(q_all, label, cfg.margin)
+        margin = margins if cfg.graded_margin else cfg.margin
+        loss = loss + cfg.margin_weight * margin_loss(q_all, label, margin)
     optimiser.zero_grad(set_to_none=True)
     loss.backward()
     optimiser.step()
@@ -297,6 +318,8 @@ def train(cfg: TrainConfig) -> TrainResult:
     if cfg.planner_labels < 0 or cfg.margin < 0 or cfg.margin_weight < 0:
         raise ValueError(f"planner labels {cfg.planner_labels}, margin {cfg.margin}, margin weight "
                          f"{cfg.margin_weight}: expected ≥ 0")
+    if cfg.graded_margin and not cfg.planner_labels:
+        raise ValueError("graded margin: expected planner labels > 0 (the planner whose objective grades them)")
     if cfg.planner_labels_carry and not cfg.planner_labels:
         raise ValueError("planner labels carry: expected planner labels > 0 (the planner whose plan is carried)")
     if cfg.planner_labels and cfg.algorithm == "idql":
@@ -366,14 +389,19 @@ def train(cfg: TrainConfig) -> TrainResult:
                 planned = env.plan(cfg.demo_samples)
                 planned = np.where(planned == ACTIONS, q.argmax(axis=2), planned)
                 actions = np.where(demo[:, None], planned, actions).astype(np.int64)
-            labels = None
-            if cfg.planner_labels:
+            labels = margins = None
+            if cfg.graded_margin:
+                labels, values = env.plan_fleet(cfg.planner_labels, cfg.threads, carry=cfg.planner_labels_carry,
+                                                values=True)
+                labels = np.where(labels == ACTIONS, -1, labels).astype(np.int64)
+                margins = graded_margins(labels, values, cfg.margin)
+            elif cfg.planner_labels:
                 labels = env.plan_fleet(cfg.planner_labels, cfg.threads, carry=cfg.planner_labels_carry)
                 labels = np.where(labels == ACTIONS, -1, labels).astype(np.int64)
             next_obs, rewards, dones, finished = env.step(actions)
             env_steps += cfg.envs
             next_legal = env.legal_moves() if cfg.legal_moves else None
-            nstep.add(obs, actions, rewards, next_obs, dones, labels, next_legal)
+            nstep.add(obs, actions, rewards, next_obs, dones, labels, next_legal, margins)
             obs, legal = next_obs, next_legal
             if len(replay) >= max(cfg.warmup, cfg.batch_size):
                 owed += cfg.envs * cfg.grad_steps_per_env_step

@@ -192,14 +192,18 @@ impl PyBatchEnv {
     /// `jobs` threads. With `carry`, each environment's planner also
     /// offers the plan it chose at the episode's step before as a warm
     /// start (`planner-carry:I`): a teacher that keeps to its plan, which
-    /// only one view of the whole fleet may be.
-    #[pyo3(signature = (iterations, jobs=2, carry=false))]
+    /// only one view of the whole fleet may be. With `values`, returns
+    /// `(moves, values)`: `values` float32 `[batch, agents, 8]` is what each
+    /// of a boat's 8 moves is worth to the chosen plan as its first move
+    /// (the planner's objective, NaN for a dead boat).
+    #[pyo3(signature = (iterations, jobs=2, carry=false, values=false))]
     fn plan_fleet<'py>(
         &mut self,
         py: Python<'py>,
         iterations: u32,
         jobs: usize,
         carry: bool,
+        values: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let (b, n) = (self.inner.len(), self.inner.agents());
         let config = PlannerConfig {
@@ -220,10 +224,18 @@ impl PyBatchEnv {
             self.planners = (0..b).map(|_| make(config)).collect();
         }
         let mut out = vec![0i64; b * n];
+        let mut worth = values.then(|| vec![0f32; b * n * 8]);
         let (inner, planners) = (&self.inner, &mut self.planners);
-        py.detach(|| inner.planner_moves(planners, jobs, &mut out))
+        py.detach(|| inner.planner_moves(planners, jobs, &mut out, worth.as_deref_mut()))
             .map_err(value_error)?;
-        Ok(PyArray1::from_vec(py, out).reshape([b, n])?.into_any())
+        let moves = PyArray1::from_vec(py, out).reshape([b, n])?.into_any();
+        match worth {
+            None => Ok(moves),
+            Some(worth) => {
+                let worth = PyArray1::from_vec(py, worth).reshape([b, n, 8])?.into_any();
+                Ok((moves, worth).into_pyobject(py)?.into_any())
+            }
+        }
     }
 
     /// The rollout planner's move codes int64 `[batch, agents]` (0..8, 8 =

@@ -332,6 +332,47 @@ impl Planner {
         report
     }
 
+    /// What each first move of each boat is worth to the plan the last
+    /// [`Planner::plan`] from `start` chose: `out[i][a]` is the best
+    /// objective of three plans whose first step is the chosen one with
+    /// boat `i`'s move changed to `Move::ACTIONS[a]` — the rest of the plan
+    /// kept, boat `i` re-planning greedily after it, the whole fleet
+    /// re-planning greedily after it. A lower bound on what a search given
+    /// that first move would find; the chosen move's entry is at least the
+    /// plan's objective. NaN for a dead boat, and for every boat before any
+    /// plan. The careful rule's mask is not applied: for a teacher that
+    /// plans from the ground truth (labels richer than the chosen move).
+    pub fn first_move_values(&mut self, start: &Start<'_>, out: &mut [[f32; 8]]) {
+        let n = start.boats.len().min(MAX_BOATS);
+        for (i, row) in out.iter_mut().enumerate() {
+            *row = [f32::NAN; 8];
+            if i >= n || start.boats[i].dead || self.best.len == 0 {
+                continue;
+            }
+            for (a, m) in Move::ACTIONS.into_iter().enumerate() {
+                let tails = [
+                    Tail::None,
+                    Tail::Boat { boat: i, from: 1 },
+                    Tail::Fleet { from: 1 },
+                ];
+                for tail in tails {
+                    self.candidate = self.best;
+                    self.candidate.moves[0][i] = m;
+                    let value = play_discounted(
+                        start,
+                        &mut self.candidate,
+                        tail,
+                        self.config.discount,
+                        &mut self.visits,
+                    );
+                    if row[a].is_nan() || value > row[a] {
+                        row[a] = value;
+                    }
+                }
+            }
+        }
+    }
+
     /// The plan the last [`Planner::plan`] chose, one step on: its moves
     /// from the second step, one step shorter (empty after a one-step plan
     /// or before any). What a teacher offers as [`PlanRequest::carried`]
