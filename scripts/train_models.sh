@@ -37,7 +37,10 @@ declare -A ARGS=(
     # Session 14: alone on both cores (two threads), 2700 episodes.
     [ddql_n3]="--agents 3 --algorithm ddql --episodes 2700 $FIELD $DILATED $LABELS --threads 2"
     [ddql_n1]="--agents 1 --algorithm ddql --episodes 1200 $FIELD $DILATED $LABELS"
-    [ddql_n2]="--agents 2 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
+    # Session 19: labelled by the carrying teacher, each move's margin
+    # graded by the planner's objective; two threads, no 30-minute cap
+    # (2147 s on the AMD EPYC of docs/BENCHMARKS.md).
+    [ddql_n2]="--agents 2 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 3000"
     [ddql_n4]="--agents 4 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
     [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1800 $FIELD $DILATED $LABELS"
 )
