@@ -34,8 +34,10 @@ DILATED="--dilations 1,2,4,1"
 # the labelled one.
 EQUAL="--episodes 1000 --gamma 0.8 --legal-moves --lr-schedule cosine --lr-final 2e-5 --eval-episodes 300 --eval-every 100 --threads 1"
 declare -A ARGS=(
-    # Session 14: alone on both cores (two threads), 2700 episodes.
-    [ddql_n3]="--agents 3 --algorithm ddql --episodes 2700 $FIELD $DILATED $LABELS --threads 2"
+    # Session 19: 2700 episodes on two threads, labelled by the carrying
+    # teacher, each move's margin graded by the planner's objective, no
+    # 30-minute cap (3987 s on the AMD EPYC of docs/BENCHMARKS.md).
+    [ddql_n3]="--agents 3 --algorithm ddql --episodes 2700 $FIELD $DILATED $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 6000"
     [ddql_n1]="--agents 1 --algorithm ddql --episodes 1200 $FIELD $DILATED $LABELS"
     # Session 19: labelled by the carrying teacher, each move's margin
     # graded by the planner's objective; two threads, no 30-minute cap
