@@ -390,14 +390,13 @@ def train(cfg: TrainConfig) -> TrainResult:
                 planned = np.where(planned == ACTIONS, q.argmax(axis=2), planned)
                 actions = np.where(demo[:, None], planned, actions).astype(np.int64)
             labels = margins = None
-            if cfg.graded_margin:
-                labels, values = env.plan_fleet(cfg.planner_labels, cfg.threads, carry=cfg.planner_labels_carry,
-                                                values=True)
+            if cfg.planner_labels:
+                planned = env.plan_fleet(cfg.planner_labels, cfg.threads, carry=cfg.planner_labels_carry,
+                                         values=cfg.graded_margin)
+                labels, values = planned if cfg.graded_margin else (planned, None)
                 labels = np.where(labels == ACTIONS, -1, labels).astype(np.int64)
-                margins = graded_margins(labels, values, cfg.margin)
-            elif cfg.planner_labels:
-                labels = env.plan_fleet(cfg.planner_labels, cfg.threads, carry=cfg.planner_labels_carry)
-                labels = np.where(labels == ACTIONS, -1, labels).astype(np.int64)
+                if values is not None:
+                    margins = graded_margins(labels, values, cfg.margin)
             next_obs, rewards, dones, finished = env.step(actions)
             env_steps += cfg.envs
             next_legal = env.legal_moves() if cfg.legal_moves else None
