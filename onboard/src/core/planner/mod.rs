@@ -349,12 +349,12 @@ impl Planner {
             if i >= n || start.boats[i].dead || self.best.len == 0 {
                 continue;
             }
+            let tails = [
+                Tail::None,
+                Tail::Boat { boat: i, from: 1 },
+                Tail::Fleet { from: 1 },
+            ];
             for (a, m) in Move::ACTIONS.into_iter().enumerate() {
-                let tails = [
-                    Tail::None,
-                    Tail::Boat { boat: i, from: 1 },
-                    Tail::Fleet { from: 1 },
-                ];
                 for tail in tails {
                     self.candidate = self.best;
                     self.candidate.moves[0][i] = m;
