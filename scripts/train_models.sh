@@ -43,7 +43,9 @@ declare -A ARGS=(
     # graded by the planner's objective; two threads, no 30-minute cap
     # (2147 s on the AMD EPYC of docs/BENCHMARKS.md).
     [ddql_n2]="--agents 2 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 3000"
-    [ddql_n4]="--agents 4 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS"
+    # Session 20: labelled and graded as ddql_n2 (2892 s on the AMD EPYC
+    # of docs/BENCHMARKS.md).
+    [ddql_n4]="--agents 4 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 3600"
     [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1800 $FIELD $DILATED $LABELS"
 )
 for n in 1 2 3 4; do
