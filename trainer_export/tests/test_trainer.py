@@ -670,3 +670,43 @@ def test_evaluations_record_environment_steps_and_one_update_per_boat_network_fo
         assert [int(r["gradient_steps"]) for r in rows] == [60 - 31, 120 - 31]
         assert [int(r["network_updates"]) for r in rows] == [per_step * (60 - 31), per_step * (120 - 31)]
         assert result.summary["env_steps"] == 120 and result.summary["network_updates"] == per_step * 89
+
+
+def test_kept_checkpoints_are_the_nets_each_evaluation_scored_and_export_with_their_counters(tmp_path, capsys):
+    from trainer_export.cli import main
+    cfg = tiny(tmp_path, trunk="field", filters=4, conv_layers=2, episodes=8, eval_every=4, keep_checkpoints=True)
+    train(cfg)
+    run = Path(cfg.run_dir)
+    rows = list(csv.DictReader(open(run / "eval.csv")))
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == [
+        "episode_4.json", "episode_4.pt", "episode_8.json", "episode_8.pt"]
+    net = make_net(cfg, (3, 14, 10))
+    for row in rows:
+        e = int(row["episode"])
+        # The kept weights score again what the run logged for them.
+        net.load_state_dict(torch.load(run / "checkpoints" / f"episode_{e}.pt", weights_only=True))
+        again = evaluate(net, MAP, cfg.agents, cfg.eval_episodes, cfg.eval_seed)
+        assert again["r_mean"] == pytest.approx(float(row["r_mean"]), abs=1e-9)
+        counters = json.loads((run / "checkpoints" / f"episode_{e}.json").read_text())
+        assert counters["episodes"] == e and counters["gradient_steps"] == int(row["gradient_steps"])
+        assert counters["wall_time_s"] == pytest.approx(float(row["wall_s"]), abs=0.05)
+    # Exported at episode 4: the model says so and runs that net.
+    assert main(["export", "--run-dir", str(run), "--out", str(tmp_path / "out"), "--name", "e4",
+                 "--episode", "4"]) == 0
+    model = tmp_path / "out" / "e4.onnx"
+    props = {p.key: p.value for p in onnx.load(str(model)).metadata_props}
+    training = json.loads(props["training"])
+    assert training["episodes"] == 4 and training["checkpoint_episode"] == 4
+    assert training["gradient_steps"] == int(rows[0]["gradient_steps"])
+    net.load_state_dict(torch.load(run / "checkpoints" / "episode_4.pt", weights_only=True))
+    x = torch.from_numpy(_env.BatchEnv(MAP, 2, 1, 3).observe().copy()).float()
+    q_ort = ort.InferenceSession(str(model), providers=["CPUExecutionProvider"]).run(["q"], {"state": x.numpy()})[0]
+    assert np.allclose(q_ort, net(x).detach().numpy(), atol=1e-5)
+    # An evaluation that kept nothing is refused, naming what was kept.
+    capsys.readouterr()
+    assert main(["export", "--run-dir", str(run), "--out", str(tmp_path / "out"), "--name", "e5",
+                 "--episode", "5"]) == 2
+    assert "no checkpoint of episode 5 (kept: [4, 8])" in capsys.readouterr().err
+    # A second run into the same folder would mix its checkpoints with these.
+    with pytest.raises(ValueError, match="holds an earlier run's"):
+        train(cfg)

@@ -40,13 +40,24 @@ def _config(ns: argparse.Namespace) -> TrainConfig:
     return TrainConfig(**{f.name: getattr(ns, f.name) for f in dataclasses.fields(TrainConfig)})
 
 
-def _load_run(run_dir: str) -> tuple[TrainConfig, torch.nn.Module, dict]:
+def _load_run(run_dir: str, episode: int | None = None) -> tuple[TrainConfig, torch.nn.Module, dict]:
+    """A finished run's config, net and summary: its best net, or with
+    ``episode`` the net it kept at that evaluation (``--keep-checkpoints``),
+    the summary's counters then those of that point."""
     run = Path(run_dir)
     cfg = TrainConfig(**json.loads((run / "config.json").read_text()))
     info = _env.map_info(cfg.map_dir)
     net = make_net(cfg, (3, info["rows"], info["cols"]))
-    net.load_state_dict(torch.load(run / "best.pt", weights_only=True))
     summary = json.loads((run / "summary.json").read_text())
+    weights = run / "best.pt"
+    if episode is not None:
+        weights = run / "checkpoints" / f"episode_{episode}.pt"
+        if not weights.exists():
+            kept = sorted(int(p.stem.split("_")[1]) for p in (run / "checkpoints").glob("episode_*.pt"))
+            raise FileNotFoundError(f"{weights}: no checkpoint of episode {episode} (kept: {kept or 'none'})")
+        counters = json.loads(weights.with_suffix(".json").read_text())
+        summary = {**summary, **counters, "checkpoint_episode": episode}
+    net.load_state_dict(torch.load(weights, weights_only=True))
     return cfg, net, summary
 
 
@@ -61,6 +72,8 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--run-dir", required=True)
     e.add_argument("--out", required=True)
     e.add_argument("--name", required=True)
+    e.add_argument("--episode", type=int,
+                   help="the net kept at this evaluation (a run trained with --keep-checkpoints), not the best")
     v = sub.add_parser("evaluate", help="100 greedy episodes of a run or an exported model, Table-3 row as JSON")
     src = v.add_mutually_exclusive_group(required=True)
     src.add_argument("--run-dir")
@@ -92,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
                                       batteries=cfg.batteries, mission_steps=cfg.mission_steps, seed=cfg.seed)
                 print("wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)
         elif ns.command == "export":
-            cfg, net, summary = _load_run(ns.run_dir)
+            cfg, net, summary = _load_run(ns.run_dir, ns.episode)
             paths = export_policy(net, ns.out, ns.name, cfg.map_dir, cfg.agents, summary,
                                   batteries=cfg.batteries, mission_steps=cfg.mission_steps, seed=cfg.seed)
             print("wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)

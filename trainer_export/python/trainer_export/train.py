@@ -121,6 +121,11 @@ class TrainConfig:
     #: episodes and wall time of the run that wrote it (its ``summary.json``
     #: beside the checkpoint) as well.
     init_from: str = ""
+    #: Also keep the net of every periodic evaluation, as
+    #: ``checkpoints/episode_E.pt`` with its counters in ``episode_E.json``
+    #: (``export --episode E``): to find, held out, when a run first passed
+    #: a mark, which the best evaluation alone cannot say.
+    keep_checkpoints: bool = False
     run_dir: str = "runs/run"
     progress: bool = True
 
@@ -291,6 +296,9 @@ def train(cfg: TrainConfig) -> TrainResult:
     torch.set_num_threads(cfg.threads)
     rng = _seed_everything(cfg.seed)
     run = Path(cfg.run_dir)
+    if cfg.keep_checkpoints and any((run / "checkpoints").glob("episode_*")):
+        raise ValueError(f"keep checkpoints: {run / 'checkpoints'} holds an earlier run's; expected an empty folder "
+                         "(remove it or choose another --run-dir)")
     run.mkdir(parents=True, exist_ok=True)
     (run / "config.json").write_text(json.dumps(dataclasses.asdict(cfg), indent=2))
 
@@ -341,6 +349,8 @@ def train(cfg: TrainConfig) -> TrainResult:
     # A gradient step of IDQL's packed graph updates every boat's own
     # network: the paper's IDQL takes one optimisation step per boat.
     updates_per_step = cfg.agents if cfg.algorithm == "idql" else 1
+    # A continued run counts the training of the stage it started from.
+    before = _before(prior, updates_per_step)
     episodes_file = open(run / "episodes.csv", "w", newline="")
     ep_csv = csv.writer(episodes_file)
     ep_csv.writerow(["episode", "reward", "mu", "collisions", "illegal", "epsilon", "wall_s", "demo"])
@@ -353,6 +363,8 @@ def train(cfg: TrainConfig) -> TrainResult:
                    gradient_steps=grad_steps, network_updates=grad_steps * updates_per_step)
         evals.append(row)
         print(json.dumps({k: round(v, 3) if isinstance(v, float) else v for k, v in row.items()}), flush=True)
+        if cfg.keep_checkpoints:
+            keep_checkpoint(run, net, row, before)
         if row["r_mean"] > best_eval:
             best_eval = row["r_mean"]
             best_state = copy.deepcopy(net.state_dict())
@@ -438,9 +450,6 @@ def train(cfg: TrainConfig) -> TrainResult:
             w.writerows(evals)
     net.load_state_dict(best_state)
     torch.save(best_state, run / "best.pt")
-    # A continued run counts the training of the stage it started from.
-    before = prior or {"episodes": 0, "wall_time_s": 0.0, "gradient_steps": 0}
-    before = {"env_steps": 0, "network_updates": before["gradient_steps"] * updates_per_step, **before}
     summary = {
         "algorithm": cfg.algorithm,
         "agents": cfg.agents,
@@ -465,6 +474,32 @@ def train(cfg: TrainConfig) -> TrainResult:
     (run / "summary.json").write_text(json.dumps(summary, indent=2))
     plot_learning_curve(run)
     return TrainResult(net=net, summary=summary)
+
+
+def _before(prior: dict | None, updates_per_step: int) -> dict:
+    """What a continued run counts of the stage it started from (zeros
+    for a fresh run)."""
+    before = prior or {"episodes": 0, "wall_time_s": 0.0, "gradient_steps": 0}
+    return {"env_steps": 0, "network_updates": before["gradient_steps"] * updates_per_step, **before}
+
+
+def keep_checkpoint(run: Path, net: torch.nn.Module, row: dict, before: dict) -> None:
+    """``run/checkpoints/episode_E.pt`` (``net``'s weights now, at the
+    evaluation ``row``) and ``episode_E.json``: the summary's counters
+    at that point, ``before`` (the stage a continued run started from)
+    included."""
+    folder = run / "checkpoints"
+    folder.mkdir(exist_ok=True)
+    counters = {
+        "episodes": row["episode"] + before["episodes"],
+        "wall_time_s": round(row["wall_s"] + before["wall_time_s"], 1),
+        "gradient_steps": row["gradient_steps"] + before["gradient_steps"],
+        "env_steps": row["env_steps"] + before["env_steps"],
+        "network_updates": row["network_updates"] + before["network_updates"],
+        "eval_mean_reward": round(row["r_mean"], 4),
+    }
+    torch.save(net.state_dict(), folder / f"episode_{row['episode']}.pt")
+    (folder / f"episode_{row['episode']}.json").write_text(json.dumps(counters, indent=2))
 
 
 def learning_curve_title(run: Path) -> str:
