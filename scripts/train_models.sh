@@ -46,7 +46,10 @@ declare -A ARGS=(
     # Session 20: labelled and graded as ddql_n2 (2892 s on the AMD EPYC
     # of docs/BENCHMARKS.md).
     [ddql_n4]="--agents 4 --algorithm ddql --episodes 1800 $FIELD $DILATED $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 3600"
-    [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1800 $FIELD $DILATED $LABELS"
+    # Session 20: the same with batteries (capped at 3000 s, which a run
+    # sharing the cores reached at episode 1563; alone, at its 1.42 s per
+    # episode, 1800 take about 2600 s on that machine).
+    [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1800 $FIELD $DILATED $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 3600"
 )
 for n in 1 2 3 4; do
     for algorithm in dueling idql ddql; do
