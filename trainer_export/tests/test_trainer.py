@@ -702,7 +702,9 @@ def test_kept_checkpoints_are_the_nets_each_evaluation_scored_and_export_with_th
     x = torch.from_numpy(_env.BatchEnv(MAP, 2, 1, 3).observe().copy()).float()
     q_ort = ort.InferenceSession(str(model), providers=["CPUExecutionProvider"]).run(["q"], {"state": x.numpy()})[0]
     assert np.allclose(q_ort, net(x).detach().numpy(), atol=1e-5)
-    # An evaluation that kept nothing is refused, naming what was kept.
+    # An evaluation that kept nothing is refused, naming what was kept
+    # (a stray file beside the checkpoints is not one of them).
+    (run / "checkpoints" / "episode_x.pt").write_bytes(b"")
     capsys.readouterr()
     assert main(["export", "--run-dir", str(run), "--out", str(tmp_path / "out"), "--name", "e5",
                  "--episode", "5"]) == 2

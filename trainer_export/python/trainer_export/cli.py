@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -53,7 +54,8 @@ def _load_run(run_dir: str, episode: int | None = None) -> tuple[TrainConfig, to
     if episode is not None:
         weights = run / "checkpoints" / f"episode_{episode}.pt"
         if not weights.exists():
-            kept = sorted(int(p.stem.split("_")[1]) for p in (run / "checkpoints").glob("episode_*.pt"))
+            kept = sorted(int(m[1]) for p in (run / "checkpoints").glob("episode_*.pt")
+                          if (m := re.fullmatch(r"episode_(\d+)", p.stem)))
             raise FileNotFoundError(f"{weights}: no checkpoint of episode {episode} (kept: {kept or 'none'})")
         counters = json.loads(weights.with_suffix(".json").read_text())
         summary = {**summary, **counters, "checkpoint_episode": episode}

@@ -453,13 +453,10 @@ def train(cfg: TrainConfig) -> TrainResult:
     summary = {
         "algorithm": cfg.algorithm,
         "agents": cfg.agents,
-        "episodes": episode + before["episodes"],
         "seed": cfg.seed,
         "batteries": cfg.batteries,
-        "wall_time_s": round(wall + before["wall_time_s"], 1),
-        "gradient_steps": grad_steps + before["gradient_steps"],
-        "env_steps": env_steps + before["env_steps"],
-        "network_updates": grad_steps * updates_per_step + before["network_updates"],
+        **_counters(dict(episode=episode, wall_s=wall, gradient_steps=grad_steps, env_steps=env_steps,
+                         network_updates=grad_steps * updates_per_step), before),
         "final_mean_reward": round(float(np.mean(recent[-100:])) if recent else 0.0, 4),
         "best_eval_mean_reward": round(best_eval, 4),
         "best_eval_episode": next((e["episode"] + before["episodes"] for e in evals if e["r_mean"] == best_eval),
@@ -483,6 +480,19 @@ def _before(prior: dict | None, updates_per_step: int) -> dict:
     return {"env_steps": 0, "network_updates": before["gradient_steps"] * updates_per_step, **before}
 
 
+def _counters(at: dict, before: dict) -> dict:
+    """The summary's training counters at a point of this run (``at``:
+    its episode, wall_s, gradient_steps, env_steps and network_updates,
+    as an evaluation row has them), ``before`` added."""
+    return {
+        "episodes": at["episode"] + before["episodes"],
+        "wall_time_s": round(at["wall_s"] + before["wall_time_s"], 1),
+        "gradient_steps": at["gradient_steps"] + before["gradient_steps"],
+        "env_steps": at["env_steps"] + before["env_steps"],
+        "network_updates": at["network_updates"] + before["network_updates"],
+    }
+
+
 def keep_checkpoint(run: Path, net: torch.nn.Module, row: dict, before: dict) -> None:
     """``run/checkpoints/episode_E.pt`` (``net``'s weights now, at the
     evaluation ``row``) and ``episode_E.json``: the summary's counters
@@ -490,14 +500,7 @@ def keep_checkpoint(run: Path, net: torch.nn.Module, row: dict, before: dict) ->
     included."""
     folder = run / "checkpoints"
     folder.mkdir(exist_ok=True)
-    counters = {
-        "episodes": row["episode"] + before["episodes"],
-        "wall_time_s": round(row["wall_s"] + before["wall_time_s"], 1),
-        "gradient_steps": row["gradient_steps"] + before["gradient_steps"],
-        "env_steps": row["env_steps"] + before["env_steps"],
-        "network_updates": row["network_updates"] + before["network_updates"],
-        "eval_mean_reward": round(row["r_mean"], 4),
-    }
+    counters = {**_counters(row, before), "eval_mean_reward": round(row["r_mean"], 4)}
     torch.save(net.state_dict(), folder / f"episode_{row['episode']}.pt")
     (folder / f"episode_{row['episode']}.json").write_text(json.dumps(counters, indent=2))
 
