@@ -50,6 +50,11 @@ declare -A ARGS=(
     # sharing the cores reached at episode 1563; alone, at its 1.42 s per
     # episode, 1800 take about 2600 s on that machine).
     [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1800 $FIELD $DILATED $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 3600"
+    # Session 21: the training-cost recipe, ddql_n3's over 1400 episodes
+    # inside the 30-minute cap, every 100 episodes' net kept to find the
+    # first that passes 1.10 x greedy held out (docs/RESULTS.md). Written
+    # to RUNS only, not exported: the shipped ddql_n3 is the longer run.
+    [cost_ddql_n3]="--agents 3 --algorithm ddql --episodes 1400 $FIELD $DILATED $LABELS --planner-labels-carry --graded-margin --threads 2 --eval-every 100 --keep-checkpoints"
 )
 for n in 1 2 3 4; do
     for algorithm in dueling idql ddql; do
@@ -66,7 +71,7 @@ names=("$@")
 for name in "${names[@]}"; do
     [ -n "${ARGS[$name]+set}" ] || { echo "train_models.sh: no recipe named $name" >&2; exit 2; }
     export_args=(--export models --name "$name")
-    [[ $name == cmp_* ]] && export_args=()
+    [[ $name == cmp_* || $name == cost_* ]] && export_args=()
     # shellcheck disable=SC2086
     # A later --threads (in ARGS) wins over COMMON's.
     python -m trainer_export train --map-dir "$MAP" $COMMON ${ARGS[$name]} \
