@@ -36,9 +36,10 @@ def mission(sim: str, model: str, channel: str, seed: int, batteries: bool, plan
 def ratio_interval(on: list[float], off: list[float]) -> tuple[float, float]:
     """mean(on) / mean(off) and the half-width of its 95 % interval, the
     pairs taken by seed (the delta method for a ratio of paired means)."""
-    ratio = statistics.fmean(on) / statistics.fmean(off)
+    base = statistics.fmean(off)
+    ratio = statistics.fmean(on) / base
     residuals = [a - ratio * b for a, b in zip(on, off)]
-    return ratio, 1.96 * statistics.stdev(residuals) / (math.sqrt(len(on)) * statistics.fmean(off))
+    return ratio, 1.96 * statistics.stdev(residuals) / (math.sqrt(len(on)) * base)
 
 
 def main() -> int:

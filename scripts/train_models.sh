@@ -50,9 +50,15 @@ declare -A ARGS=(
     # sharing the cores reached at episode 1563; alone, at its 1.42 s per
     # episode, 1800 take about 2600 s on that machine).
     [ddql_n3_battery]="--agents 3 --algorithm ddql --batteries --episodes 1800 $FIELD $DILATED $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 3600"
+    # Session 22: ddql_n4 continued for 900 episodes (step size 1e-4,
+    # epsilon from 0.2) with a teacher also offered the learner's own move
+    # (--planner-labels-offer: the boat's decision, the planner beside its
+    # network), every 150 episodes' net kept; exported as ddql_n4.
+    [ddql_n4_offer]="--agents 4 --algorithm ddql --episodes 900 $FIELD $DILATED $LABELS --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --init-from $RUNS/ddql_n4/best.pt --lr 1e-4 --epsilon-start 0.2 --max-seconds 3600 --eval-every 150 --keep-checkpoints"
     # Session 21: the training-cost recipe, ddql_n3's over 1400 episodes
-    # inside the 30-minute cap, every 100 episodes' net kept to find the
-    # first that passes 1.10 x greedy held out (docs/RESULTS.md). Written
+    # inside the 30-minute cap, every 100 episodes' net kept (the run's own
+    # choice, its best seed-1 evaluation, is the figure reported; the kept
+    # nets show how the others fare held out, docs/RESULTS.md). Written
     # to RUNS only, not exported: the shipped ddql_n3 is the longer run.
     [cost_ddql_n3]="--agents 3 --algorithm ddql --episodes 1400 $FIELD $DILATED $LABELS --planner-labels-carry --graded-margin --threads 2 --eval-every 100 --keep-checkpoints"
 )
@@ -66,11 +72,11 @@ done
 COMMON="${COMMON:---threads 2 --seed 0 --lr 5e-4 --epsilon-fraction 0.3}"
 
 names=("$@")
-[ ${#names[@]} -gt 0 ] || names=(ddql_n1 ddql_n2 ddql_n3 ddql_n4 ddql_n3_battery
+[ ${#names[@]} -gt 0 ] || names=(ddql_n1 ddql_n2 ddql_n3 ddql_n4 ddql_n4_offer ddql_n3_battery
     dueling_n1 dueling_n2 dueling_n3 dueling_n4 idql_n1 idql_n2 idql_n3 idql_n4)
 for name in "${names[@]}"; do
     [ -n "${ARGS[$name]+set}" ] || { echo "train_models.sh: no recipe named $name" >&2; exit 2; }
-    export_args=(--export models --name "$name")
+    export_args=(--export models --name "${name%_offer}")
     [[ $name == cmp_* || $name == cost_* ]] && export_args=()
     # shellcheck disable=SC2086
     # A later --threads (in ARGS) wins over COMMON's.

@@ -204,20 +204,12 @@ impl BatchEnv {
             self.observation_stride() * b,
             observations.len(),
         )?;
-        if let Some((index, &value)) = actions
-            .iter()
-            .enumerate()
-            .find(|(_, a)| !(0..=8).contains(*a))
-        {
-            return Err(BatchError::Action { index, value });
-        }
+        check_codes(actions)?;
         let stride = self.observation_stride();
         let mut finished = Vec::new();
         let mut moves = vec![Move::Stay; n];
         for k in 0..b {
-            for (m, &a) in moves.iter_mut().zip(&actions[k * n..(k + 1) * n]) {
-                *m = Move::from_code(a as u8).unwrap_or(Move::Stay);
-            }
+            read_codes(&actions[k * n..(k + 1) * n], &mut moves);
             let outcome: StepOutcome =
                 self.envs[k].step(&moves).map_err(|_| BatchError::Length {
                     what: "moves",
@@ -327,12 +319,17 @@ impl BatchEnv {
     /// [`PlannerPolicy::carrying`], also offers its plan of that episode's
     /// step before). With `values` (`[batch, agents, 8]`), also what each
     /// first move of each boat is worth to that plan
-    /// ([`PlannerPolicy::first_move_values`]). The environments are split
-    /// over `jobs` threads; nothing depends on `jobs`.
+    /// ([`PlannerPolicy::first_move_values`]). With `offered` (move codes
+    /// `[batch, agents]`, e.g. the network's joint move), each
+    /// environment's offered joint move is a warm start too
+    /// ([`PlannerPolicy::act_offered`]): the planner a boat runs beside its
+    /// network. The environments are split over `jobs` threads; nothing
+    /// depends on `jobs`.
     pub fn planner_moves(
         &self,
         planners: &mut [PlannerPolicy],
         jobs: usize,
+        offered: Option<&[i64]>,
         out: &mut [i64],
         values: Option<&mut [f32]>,
     ) -> Result<(), BatchError> {
@@ -342,8 +339,13 @@ impl BatchEnv {
         if let Some(values) = values.as_deref() {
             check("move values", self.len() * n * 8, values.len())?;
         }
+        if let Some(offered) = offered {
+            check("offered moves", self.len() * n, offered.len())?;
+            check_codes(offered)?;
+        }
         let per = self.len().div_ceil(jobs.max(1)).max(1);
         let mut value_chunks = values.map(|v| v.chunks_mut(per * n * 8));
+        let mut offered_chunks = offered.map(|o| o.chunks(per * n));
         std::thread::scope(|s| {
             for ((envs, seeds), (planners, out)) in self
                 .envs
@@ -352,12 +354,18 @@ impl BatchEnv {
                 .zip(planners.chunks_mut(per).zip(out.chunks_mut(per * n)))
             {
                 let mut values = value_chunks.as_mut().and_then(|c| c.next());
+                let offered = offered_chunks.as_mut().and_then(|c| c.next());
                 s.spawn(move || {
                     let mut moves = [Move::Stay; onboard::core::capacity::MAX_BOATS];
+                    let mut first = [Move::Stay; onboard::core::capacity::MAX_BOATS];
                     let mut rows = [[f32::NAN; 8]; onboard::core::capacity::MAX_BOATS];
                     for (k, (env, planner)) in envs.iter().zip(planners.iter_mut()).enumerate() {
                         planner.reset(env, seeds[k]);
-                        planner.act(env, &mut moves[..n]);
+                        let first = offered.map(|codes| {
+                            read_codes(&codes[k * n..(k + 1) * n], &mut first[..n]);
+                            &first[..n]
+                        });
+                        planner.act_offered(env, first, &mut moves[..n]);
                         write_codes(&moves[..n], &mut out[k * n..(k + 1) * n]);
                         if let Some(values) = values.as_deref_mut() {
                             planner.first_move_values(env, &mut rows[..n]);
@@ -371,6 +379,27 @@ impl BatchEnv {
             }
         });
         Ok(())
+    }
+}
+
+/// Every code is a move code (0..=8), or the first that is not.
+fn check_codes(codes: &[i64]) -> Result<(), BatchError> {
+    match codes.iter().position(|a| !(0..=8).contains(a)) {
+        Some(index) => Err(BatchError::Action {
+            index,
+            value: codes[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// One environment's move codes (checked by [`check_codes`]) as moves.
+fn read_codes(codes: &[i64], out: &mut [Move]) {
+    for (m, &a) in out.iter_mut().zip(codes) {
+        *m = u8::try_from(a)
+            .ok()
+            .and_then(Move::from_code)
+            .unwrap_or(Move::Stay);
     }
 }
 

@@ -245,6 +245,32 @@ impl PlannerPolicy {
     pub fn first_move_values(&mut self, env: &Env, out: &mut [[f32; 8]]) {
         self.planner.first_move_values(&start(env), out);
     }
+
+    /// [`SimPolicy::act`], with `first` (one move per boat, e.g. the
+    /// network's joint move) offered as a warm start, as a boat's planner
+    /// offers its network's ([`onboard::core::pilot::Pilot::decide_ahead`]).
+    pub fn act_offered(&mut self, env: &Env, first: Option<&[Move]>, out: &mut [Move]) {
+        let start = start(env);
+        let steps_left = env.config().mission_steps.saturating_sub(env.t());
+        // Only the plan of this episode's step before: the key, not a
+        // reset, tells (a batch asks for one step of many episodes).
+        let carried = self
+            .carried
+            .as_ref()
+            .filter(|(seed, t, _)| *seed == self.seed && t.checked_add(1) == Some(env.t()))
+            .map(|(_, _, plan)| plan);
+        let request = PlanRequest {
+            steps_left,
+            mask: None,
+            seed: self.seed,
+            first,
+            carried,
+        };
+        self.planner.plan(&start, &request, &mut || false, out);
+        self.carried = self
+            .carry
+            .then(|| (self.seed, env.t(), self.planner.carried()));
+    }
 }
 
 /// Where the fleet stands in `env`, as the planner sees it.
@@ -273,26 +299,7 @@ impl SimPolicy for PlannerPolicy {
     }
 
     fn act(&mut self, env: &Env, out: &mut [Move]) {
-        let start = start(env);
-        let steps_left = env.config().mission_steps.saturating_sub(env.t());
-        // Only the plan of this episode's step before: the key, not a
-        // reset, tells (a batch asks for one step of many episodes).
-        let carried = self
-            .carried
-            .as_ref()
-            .filter(|(seed, t, _)| *seed == self.seed && t.checked_add(1) == Some(env.t()))
-            .map(|(_, _, plan)| plan);
-        let request = PlanRequest {
-            steps_left,
-            mask: None,
-            seed: self.seed,
-            first: None,
-            carried,
-        };
-        self.planner.plan(&start, &request, &mut || false, out);
-        self.carried = self
-            .carry
-            .then(|| (self.seed, env.t(), self.planner.carried()));
+        self.act_offered(env, None, out);
     }
 }
 

@@ -443,14 +443,51 @@ def test_with_legal_moves_only_a_run_never_makes_an_illegal_move(tmp_path):
     assert sum(int(r["illegal"]) for r in rows) > 0
 
 
-def _fleet_planner_episodes(seed: int, episodes: int, iterations: int, carry: bool = False) -> list[float]:
-    """R of the fleet planner's episodes in a one-environment BatchEnv."""
+def _fleet_planner_episodes(seed: int, episodes: int, iterations: int, carry: bool = False,
+                            net: torch.nn.Module | None = None) -> list[float]:
+    """R of the fleet planner's episodes in a one-environment BatchEnv (with
+    `net`, its joint move through the conflict rule offered each step)."""
     env = _env.BatchEnv(MAP, 2, 1, seed)
-    totals = []
+    obs, totals = env.observe(), []
     while len(totals) < episodes:
-        _, _, _, finished = env.step(env.plan_fleet(iterations, 1, carry=carry))
+        first = None
+        if net is not None:
+            with torch.no_grad():
+                q = net(torch.from_numpy(obs)).numpy()
+            first = env.decide(np.ascontiguousarray(q, dtype=np.float32))
+        obs, _, _, finished = env.step(env.plan_fleet(iterations, 1, carry=carry, first=first))
         totals += [f[1] for f in finished]
     return totals
+
+
+def test_offered_labels_are_the_boats_planner_beside_its_network(tmp_path):
+    # The teacher offered the learner's move is what a boat decides with its
+    # network and planner: firmware_sim's NET.onnx+planner:I, run by the
+    # boat's own runtime (tract) on the exported net, episode for episode.
+    cfg = tiny(tmp_path, trunk="field", filters=4, conv_layers=2, episodes=4, eval_every=100)
+    result = train(cfg)
+    model, _ = export_policy(result.net, tmp_path / "models", "offer", MAP, 2, result.summary)
+    out = subprocess.run([firmware_sim(), "evaluate", "--map", MAP, "--agents", "2", "--policy", str(model),
+                          "--planner", "40", "--episodes", "3", "--seed", "5", "--json"],
+                         check=True, capture_output=True).stdout
+    boat = json.loads(out)["r_mean"]
+    offered = _fleet_planner_episodes(5, 3, 40, net=result.net.eval())
+    assert np.mean(offered) == pytest.approx(boat, abs=1e-3)
+    # And the offer does change the plan (else this test could not fail).
+    assert offered != _fleet_planner_episodes(5, 3, 40)
+    # Refused with a reason: a wrong shape, a code that is no move.
+    env = _env.BatchEnv(MAP, 2, 2, 0)
+    with pytest.raises(ValueError, match="offered moves"):
+        env.plan_fleet(10, 1, first=np.zeros((2, 3), dtype=np.int64))
+    with pytest.raises(ValueError, match="not a move code"):
+        env.plan_fleet(10, 1, first=np.array([[0, 9], [0, 0]], dtype=np.int64))
+    # The trainer's option runs and says so; it needs planner labels.
+    summary = train(dataclasses.replace(cfg, planner_labels=20, planner_labels_offer=True,
+                                        run_dir=str(tmp_path / "offer"))).summary
+    assert summary["hyperparameters"]["planner_labels_offer"] is True
+    assert summary["gradient_steps"] > 0
+    with pytest.raises(ValueError, match="planner labels offer"):
+        train(tiny(tmp_path / "w", planner_labels_offer=True))
 
 
 def test_planner_labels_are_the_boats_fleet_planner_and_train(tmp_path):

@@ -77,6 +77,12 @@ class TrainConfig:
     #: the ground truth, one view for the whole fleet, so nothing can plan
     #: apart; the boats' own planner never carries a plan.
     planner_labels_carry: bool = False
+    #: Those labels from a planner that also offers the learner's own
+    #: joint move (its Q-values through the conflict rule, as it acts) as
+    #: a warm start: the planner a boat runs beside its network
+    #: (``firmware_sim evaluate --policy NET --planner I``), a teacher that
+    #: improves as the learner does.
+    planner_labels_offer: bool = False
     #: The margin of that loss and its weight next to the TD loss.
     margin: float = 0.8
     margin_weight: float = 1.0
@@ -330,6 +336,8 @@ def train(cfg: TrainConfig) -> TrainResult:
         raise ValueError("graded margin: expected planner labels > 0 (the planner whose objective grades them)")
     if cfg.planner_labels_carry and not cfg.planner_labels:
         raise ValueError("planner labels carry: expected planner labels > 0 (the planner whose plan is carried)")
+    if cfg.planner_labels_offer and not cfg.planner_labels:
+        raise ValueError("planner labels offer: expected planner labels > 0 (the planner offered the move)")
     if cfg.planner_labels and cfg.algorithm == "idql":
         raise ValueError("planner labels: for ddql and dueling (one net commanding the fleet)")
 
@@ -386,6 +394,7 @@ def train(cfg: TrainConfig) -> TrainResult:
             # has no stay action to learn; with ``legal_moves``, among the
             # legal moves).
             greedy = env.decide(np.ascontiguousarray(q, dtype=np.float32))
+            offer = greedy if cfg.planner_labels_offer else None
             if cfg.legal_moves:
                 stuck = legal_argmax(torch.from_numpy(q), torch.from_numpy(legal)).squeeze(-1).numpy()
             else:
@@ -404,7 +413,7 @@ def train(cfg: TrainConfig) -> TrainResult:
             labels = margins = None
             if cfg.planner_labels:
                 planned = env.plan_fleet(cfg.planner_labels, cfg.threads, carry=cfg.planner_labels_carry,
-                                         values=cfg.graded_margin)
+                                         values=cfg.graded_margin, first=offer)
                 labels, values = planned if cfg.graded_margin else (planned, None)
                 labels = np.where(labels == ACTIONS, -1, labels).astype(np.int64)
                 if values is not None:

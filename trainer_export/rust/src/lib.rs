@@ -195,8 +195,12 @@ impl PyBatchEnv {
     /// only one view of the whole fleet may be. With `values`, returns
     /// `(moves, values)`: `values` float32 `[batch, agents, 8]` is what each
     /// of a boat's 8 moves is worth to the chosen plan as its first move
-    /// (the planner's objective, NaN for a dead boat).
-    #[pyo3(signature = (iterations, jobs=2, carry=false, values=false))]
+    /// (the planner's objective, NaN for a dead boat). With `first`
+    /// (int64 `[batch, agents]` move codes, e.g. the network's moves through
+    /// the conflict rule, `decide`), each environment's joint move there is
+    /// offered as a warm start too: the planner a boat runs beside its
+    /// network (`firmware_sim evaluate --policy NET --planner I`).
+    #[pyo3(signature = (iterations, jobs=2, carry=false, values=false, first=None))]
     fn plan_fleet<'py>(
         &mut self,
         py: Python<'py>,
@@ -204,8 +208,14 @@ impl PyBatchEnv {
         jobs: usize,
         carry: bool,
         values: bool,
+        first: Option<PyReadonlyArray2<'py, i64>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let (b, n) = (self.inner.len(), self.inner.agents());
+        let first = first
+            .as_ref()
+            .map(|f| f.as_slice())
+            .transpose()
+            .map_err(value_error)?;
         let config = PlannerConfig {
             iterations,
             ..PlannerConfig::default()
@@ -226,7 +236,7 @@ impl PyBatchEnv {
         let mut out = vec![0i64; b * n];
         let mut worth = values.then(|| vec![0f32; b * n * 8]);
         let (inner, planners) = (&self.inner, &mut self.planners);
-        py.detach(|| inner.planner_moves(planners, jobs, &mut out, worth.as_deref_mut()))
+        py.detach(|| inner.planner_moves(planners, jobs, first, &mut out, worth.as_deref_mut()))
             .map_err(value_error)?;
         let moves = PyArray1::from_vec(py, out).reshape([b, n])?.into_any();
         match worth {
