@@ -305,6 +305,11 @@ def test_init_from_continues_a_run_and_counts_its_training(tmp_path):
     assert s["best_eval_mean_reward"] >= first.summary["best_eval_mean_reward"]
     again = evaluate(second.net, MAP, 2, 8, cont.eval_seed, batteries=False, view="shared", mission_steps=30)
     assert again["r_mean"] == pytest.approx(s["best_eval_mean_reward"], abs=1e-4)
+    # A continuation that cannot move the net (step size 0) exports the net
+    # it started from, made at the first run's best episode, not at 8.
+    still = train(dataclasses.replace(cont, lr=0.0, lr_final=0.0, run_dir=str(tmp_path / "still"))).summary
+    assert still["best_eval_mean_reward"] == pytest.approx(first.summary["best_eval_mean_reward"], abs=1e-4)
+    assert still["best_eval_episode"] == first.summary["best_eval_episode"] != 8
     # A checkpoint of another shape, or of another fleet, is refused by name.
     with pytest.raises(ValueError, match="does not fit a ddql field net for 3 boats"):
         train(dataclasses.replace(cont, agents=3, run_dir=str(tmp_path / "c")))

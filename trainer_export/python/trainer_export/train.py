@@ -468,8 +468,7 @@ def train(cfg: TrainConfig) -> TrainResult:
                          network_updates=grad_steps * updates_per_step), before),
         "final_mean_reward": round(float(np.mean(recent[-100:])) if recent else 0.0, 4),
         "best_eval_mean_reward": round(best_eval, 4),
-        "best_eval_episode": next((e["episode"] + before["episodes"] for e in evals if e["r_mean"] == best_eval),
-                                  None),
+        "best_eval_episode": _best_episode(evals, best_eval, before, prior),
         "eval_seed": cfg.eval_seed,
         "hyperparameters": {k: v for k, v in dataclasses.asdict(cfg).items()
                             if k not in ("map_dir", "run_dir", "progress")},
@@ -480,6 +479,19 @@ def train(cfg: TrainConfig) -> TrainResult:
     (run / "summary.json").write_text(json.dumps(summary, indent=2))
     plot_learning_curve(run)
     return TrainResult(net=net, summary=summary)
+
+
+def _best_episode(evals: list[dict], best_eval: float, before: dict, prior: dict | None) -> int | None:
+    """The training episode at which the exported net was made: its
+    evaluation's, counted from the first stage — or, for a continued run
+    whose starting net stayed the best (its evaluation at episode 0), the
+    episode at which the stage it started from made that net."""
+    for e in evals:
+        if e["r_mean"] == best_eval:
+            if prior and e["episode"] == 0:
+                return prior.get("best_eval_episode")
+            return e["episode"] + before["episodes"]
+    return None
 
 
 def _before(prior: dict | None, updates_per_step: int) -> dict:
