@@ -55,6 +55,11 @@ declare -A ARGS=(
     # (--planner-labels-offer: the boat's decision, the planner beside its
     # network), every 150 episodes' net kept; exported as ddql_n4.
     [ddql_n4_offer]="--agents 4 --algorithm ddql --episodes 900 $FIELD $DILATED $LABELS --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --init-from $RUNS/ddql_n4/best.pt --lr 1e-4 --epsilon-start 0.2 --max-seconds 3600 --eval-every 150 --keep-checkpoints"
+    # Then 600 more (epsilon from 0.1) labelled at the boat's own budget,
+    # 3000 iterations; then 600 more from its best at half the step size.
+    # Each exported as ddql_n4.
+    [ddql_n4_offer3000]="--agents 4 --algorithm ddql --episodes 600 $FIELD $DILATED $LABELS --planner-labels 3000 --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --init-from $RUNS/ddql_n4_offer/best.pt --lr 1e-4 --epsilon-start 0.1 --max-seconds 3600 --eval-every 150 --keep-checkpoints"
+    [ddql_n4_offer3000b]="--agents 4 --algorithm ddql --episodes 600 $FIELD $DILATED $LABELS --planner-labels 3000 --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --init-from $RUNS/ddql_n4_offer3000/best.pt --lr 5e-5 --epsilon-start 0.1 --max-seconds 3600 --eval-every 150 --keep-checkpoints"
     # Session 21: the training-cost recipe, ddql_n3's over 1400 episodes
     # inside the 30-minute cap, every 100 episodes' net kept (the run's own
     # choice, its best seed-1 evaluation, is the figure reported; the kept
@@ -72,11 +77,11 @@ done
 COMMON="${COMMON:---threads 2 --seed 0 --lr 5e-4 --epsilon-fraction 0.3}"
 
 names=("$@")
-[ ${#names[@]} -gt 0 ] || names=(ddql_n1 ddql_n2 ddql_n3 ddql_n4 ddql_n4_offer ddql_n3_battery
+[ ${#names[@]} -gt 0 ] || names=(ddql_n1 ddql_n2 ddql_n3 ddql_n4 ddql_n4_offer ddql_n4_offer3000 ddql_n4_offer3000b ddql_n3_battery
     dueling_n1 dueling_n2 dueling_n3 dueling_n4 idql_n1 idql_n2 idql_n3 idql_n4)
 for name in "${names[@]}"; do
     [ -n "${ARGS[$name]+set}" ] || { echo "train_models.sh: no recipe named $name" >&2; exit 2; }
-    export_args=(--export models --name "${name%_offer}")
+    export_args=(--export models --name "${name%_offer*}")
     [[ $name == cmp_* || $name == cost_* ]] && export_args=()
     # shellcheck disable=SC2086
     # A later --threads (in ARGS) wins over COMMON's.
