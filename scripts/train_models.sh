@@ -33,6 +33,9 @@ DILATED="--dilations 1,2,4,1"
 # Its DDQL, cmp_ddql_nN, is written to RUNS only, not exported: ddql_nN is
 # the labelled one.
 EQUAL="--episodes 1000 --gamma 0.8 --legal-moves --lr-schedule cosine --lr-final 2e-5 --eval-episodes 300 --eval-every 100 --threads 1"
+# The N = 4 continuation stages (session 22): ddql_n4's recipe with the
+# learner's own move offered to the teacher, every 150 episodes' net kept.
+N4_OFFER="--agents 4 --algorithm ddql $FIELD $DILATED $LABELS --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --max-seconds 3600 --eval-every 150 --keep-checkpoints"
 declare -A ARGS=(
     # Session 19: 2700 episodes on two threads, labelled by the carrying
     # teacher, each move's margin graded by the planner's objective, no
@@ -54,12 +57,12 @@ declare -A ARGS=(
     # epsilon from 0.2) with a teacher also offered the learner's own move
     # (--planner-labels-offer: the boat's decision, the planner beside its
     # network), every 150 episodes' net kept; exported as ddql_n4.
-    [ddql_n4_offer]="--agents 4 --algorithm ddql --episodes 900 $FIELD $DILATED $LABELS --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --init-from $RUNS/ddql_n4/best.pt --lr 1e-4 --epsilon-start 0.2 --max-seconds 3600 --eval-every 150 --keep-checkpoints"
+    [ddql_n4_offer]="$N4_OFFER --episodes 900 --init-from $RUNS/ddql_n4/best.pt --lr 1e-4 --epsilon-start 0.2"
     # Then 600 more (epsilon from 0.1) labelled at the boat's own budget,
     # 3000 iterations; then 600 more from its best at half the step size.
     # Each exported as ddql_n4.
-    [ddql_n4_offer3000]="--agents 4 --algorithm ddql --episodes 600 $FIELD $DILATED $LABELS --planner-labels 3000 --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --init-from $RUNS/ddql_n4_offer/best.pt --lr 1e-4 --epsilon-start 0.1 --max-seconds 3600 --eval-every 150 --keep-checkpoints"
-    [ddql_n4_offer3000b]="--agents 4 --algorithm ddql --episodes 600 $FIELD $DILATED $LABELS --planner-labels 3000 --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --init-from $RUNS/ddql_n4_offer3000/best.pt --lr 5e-5 --epsilon-start 0.1 --max-seconds 3600 --eval-every 150 --keep-checkpoints"
+    [ddql_n4_offer3000]="$N4_OFFER --episodes 600 --planner-labels 3000 --init-from $RUNS/ddql_n4_offer/best.pt --lr 1e-4 --epsilon-start 0.1"
+    [ddql_n4_offer3000b]="$N4_OFFER --episodes 600 --planner-labels 3000 --init-from $RUNS/ddql_n4_offer3000/best.pt --lr 5e-5 --epsilon-start 0.1"
     # Session 21: the training-cost recipe, ddql_n3's over 1400 episodes
     # inside the 30-minute cap, every 100 episodes' net kept (the run's own
     # choice, its best seed-1 evaluation, is the figure reported; the kept

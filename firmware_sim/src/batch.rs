@@ -357,13 +357,13 @@ impl BatchEnv {
                 let offered = offered_chunks.as_mut().and_then(|c| c.next());
                 s.spawn(move || {
                     let mut moves = [Move::Stay; onboard::core::capacity::MAX_BOATS];
-                    let mut first = [Move::Stay; onboard::core::capacity::MAX_BOATS];
+                    let mut offered_moves = [Move::Stay; onboard::core::capacity::MAX_BOATS];
                     let mut rows = [[f32::NAN; 8]; onboard::core::capacity::MAX_BOATS];
                     for (k, (env, planner)) in envs.iter().zip(planners.iter_mut()).enumerate() {
                         planner.reset(env, seeds[k]);
                         let first = offered.map(|codes| {
-                            read_codes(&codes[k * n..(k + 1) * n], &mut first[..n]);
-                            &first[..n]
+                            read_codes(&codes[k * n..(k + 1) * n], &mut offered_moves[..n]);
+                            &offered_moves[..n]
                         });
                         planner.act_offered(env, first, &mut moves[..n]);
                         write_codes(&moves[..n], &mut out[k * n..(k + 1) * n]);
