@@ -4,13 +4,15 @@
 //! ([`eval`]) and paired between policies ([`compare`]), pictures ([`plot`]) and the throughput benchmark ([`bench`]);
 //! with the `missions` feature, the LoRa channel's missions of real agents
 //! ([`mission`], [`loopback`] with the ArduPilot stand-in [`autopilot_sim`])
-//! and the loss sweep ([`sweep`]). [`maps`] finds the repository's maps;
+//! the loss sweep ([`sweep`]) and the battery scenario ([`batteries`]). [`maps`] finds the repository's maps;
 //! [`review`] draws a mission from its boats' event logs; [`lake_import`]
 //! makes a map folder from a GIS outline.
 
 #[cfg(feature = "missions")]
 pub mod autopilot_sim;
 pub mod batch;
+#[cfg(feature = "missions")]
+pub mod batteries;
 pub mod bench;
 pub mod channel;
 pub mod compare;

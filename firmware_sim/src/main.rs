@@ -15,7 +15,7 @@ use firmware_sim::env::{
 use firmware_sim::loopback::{Loopback, default_onboard, run_processes};
 use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
 use firmware_sim::sweep::{self, LossKind};
-use firmware_sim::{bench, eval, plot, policy, review};
+use firmware_sim::{batteries, bench, eval, plot, policy, review};
 use onboard::core::planner::PlannerConfig;
 
 #[derive(Parser)]
@@ -46,6 +46,9 @@ enum Command {
     Mission(MissionArgs),
     /// Missions over loss rates × seeds: a CSV and a retention plot.
     Sweep(SweepArgs),
+    /// The same missions with batteries and without, seed for seed: the
+    /// reward the batteries cost on each channel (a Markdown row each).
+    Batteries(BatteriesArgs),
     /// Map folders: `map import` makes one from a GIS outline.
     #[command(subcommand)]
     Map(MapCommand),
@@ -187,6 +190,23 @@ struct SweepArgs {
     /// Folder for sweep.csv and retention.svg.
     #[arg(long)]
     out: PathBuf,
+}
+
+#[derive(Args)]
+struct BatteriesArgs {
+    /// The fleet; its batteries start at --charges (default: the paper's
+    /// spread, permuted by the seed) in the half with batteries.
+    #[command(flatten)]
+    fleet: FleetArgs,
+    /// A channel as `mission --channel` spells it; repeat for several.
+    #[arg(long = "channel", default_values_t = [String::from("perfect"), String::from("loss:0.3")])]
+    channels: Vec<String>,
+    /// Seeds 0..SEEDS per channel (at least 2).
+    #[arg(long, default_value_t = 50)]
+    seeds: u64,
+    /// Print the table's header first.
+    #[arg(long)]
+    header: bool,
 }
 
 #[derive(Args)]
@@ -796,6 +816,38 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
     Ok(())
 }
 
+fn run_batteries(args: BatteriesArgs) -> Result<(), String> {
+    let (map, _) = fleet_map(&args.fleet)?;
+    let points = batteries::run(&args.channels, args.seeds, |channel, seed, on| {
+        let mut spec = mission_spec(&args.fleet, channel, seed)?;
+        spec.batteries = on;
+        if !on {
+            spec.charges = None;
+        }
+        run_any(
+            &args.fleet,
+            map.clone(),
+            &spec,
+            None,
+            None,
+            &AutopilotArgs::default(),
+        )
+    })?;
+    let policy = &args.fleet.policy;
+    let mut name = policy
+        .strip_suffix(".onnx")
+        .and_then(|p| std::path::Path::new(p).file_name())
+        .map_or(policy.clone(), |stem| stem.to_string_lossy().into_owned());
+    if let Some(iterations) = args.fleet.planner {
+        name += &format!("+planner:{iterations}");
+    }
+    if args.header {
+        print!("{}", batteries::TABLE_HEADER);
+    }
+    print!("{}", batteries::table_rows(&name, &points));
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -805,6 +857,7 @@ fn main() -> ExitCode {
         Command::Rollout(args) => rollout(args),
         Command::Mission(args) => run_mission(args),
         Command::Sweep(args) => run_sweep(args),
+        Command::Batteries(args) => run_batteries(args),
         Command::Review(args) => run_review(args),
         Command::Map(MapCommand::Import(args)) => run_import(args),
     };

@@ -292,3 +292,55 @@ fn review_of_a_missions_event_logs_draws_the_missions_maps() {
         "{err}"
     );
 }
+
+#[test]
+fn batteries_prints_the_means_of_the_missions_it_pairs() {
+    let fleet = [
+        "--agents",
+        "2",
+        "--policy",
+        "greedy",
+        "--steps",
+        "10",
+        "--channel",
+        "loss:0.3",
+    ];
+    let charges = ["--charges", "0.1,1"];
+    let out = sim(&[
+        &["batteries", "--seeds", "2", "--header"][..],
+        &fleet,
+        &charges,
+    ]
+    .concat());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 3, "{text}");
+    assert!(
+        lines[0].starts_with("| policy | channel | seeds |"),
+        "{text}"
+    );
+    let cells: Vec<&str> = lines[2].split('|').map(str::trim).collect();
+    assert_eq!(&cells[1..4], ["greedy", "loss:0.3", "2"], "{text}");
+    // The same missions run one by one through `mission`.
+    let reward = |seed: &str, batteries: bool| -> f64 {
+        let mut args = [&["mission", "--seed", seed, "--json"][..], &fleet].concat();
+        if batteries {
+            args.extend(charges);
+        }
+        let out = sim(&args);
+        assert!(out.status.success());
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["reward"].as_f64().unwrap()
+    };
+    let on = (reward("0", true) + reward("1", true)) / 2.0;
+    let off = (reward("0", false) + reward("1", false)) / 2.0;
+    assert_eq!(cells[4], format!("{on:.2}"), "{text}");
+    assert_eq!(cells[5], format!("{off:.2}"), "{text}");
+    let loss = format!("{:+.1}", 100.0 * (on / off - 1.0));
+    assert!(cells[6].starts_with(&loss), "{} against {loss}", cells[6]);
+}

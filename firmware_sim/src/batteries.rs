@@ -1,0 +1,93 @@
+//! The battery scenario (`firmware_sim batteries`): the same missions with
+//! batteries and without, seed for seed, on each channel, and the share of
+//! the reward the batteries cost with its 95 % interval, paired by seed.
+//!
+//! A pair shares its seed, so its deploy cells, failure draws and channel
+//! are the same with batteries as without: the difference is what the
+//! charges did. The interval is [`sweep::retention_interval`]'s delta
+//! method for a ratio of paired means.
+
+use std::fmt::Write as _;
+
+use crate::mission::MissionReport;
+use crate::sweep;
+
+/// One channel of the scenario, over seeds `0..seeds`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatteryPoint {
+    /// As `mission --channel` spells it.
+    pub channel: String,
+    pub seeds: u64,
+    /// Mean reward with batteries.
+    pub mean_batteries: f64,
+    /// Mean reward of the same seeds without.
+    pub mean_no_batteries: f64,
+    /// R̄(batteries) / R̄(no batteries) − 1: negative is reward lost.
+    pub loss: f64,
+    /// Half-width of its 95 % interval.
+    pub loss_half_width: f64,
+    /// Stale-view collisions of both halves together.
+    pub stale_view_collisions: u32,
+}
+
+/// Runs the scenario: `mission(channel, seed, batteries)` for each channel
+/// and seed `0..seeds`, with batteries and without.
+pub fn run(
+    channels: &[String],
+    seeds: u64,
+    mut mission: impl FnMut(&str, u64, bool) -> Result<MissionReport, String>,
+) -> Result<Vec<BatteryPoint>, String> {
+    if seeds < 2 {
+        return Err(format!(
+            "--seeds {seeds}: expected at least 2 (the interval needs two pairs)"
+        ));
+    }
+    if channels.is_empty() {
+        return Err("--channel: expected at least one".into());
+    }
+    let mut points = Vec::with_capacity(channels.len());
+    for channel in channels {
+        let mut pairs = Vec::new();
+        let mut stale = 0;
+        for seed in 0..seeds {
+            let on = mission(channel, seed, true)?;
+            let off = mission(channel, seed, false)?;
+            stale += on.collisions_stale_view + off.collisions_stale_view;
+            pairs.push((f64::from(on.reward), f64::from(off.reward)));
+        }
+        let n = pairs.len() as f64;
+        let ratio = sweep::retention_interval(pairs.iter().copied());
+        points.push(BatteryPoint {
+            channel: channel.clone(),
+            seeds,
+            mean_batteries: pairs.iter().map(|p| p.0).sum::<f64>() / n,
+            mean_no_batteries: pairs.iter().map(|p| p.1).sum::<f64>() / n,
+            loss: ratio.mean - 1.0,
+            loss_half_width: ratio.half_width,
+            stale_view_collisions: stale,
+        });
+    }
+    Ok(points)
+}
+
+/// The Markdown header of [`table_rows`].
+pub const TABLE_HEADER: &str = "| policy | channel | seeds | R̄ batteries | R̄ no batteries | reward loss (95 %) | stale-view collisions |\n| --- | --- | ---: | ---: | ---: | ---: | ---: |\n";
+
+/// One Markdown row per point, `policy` naming what decided.
+pub fn table_rows(policy: &str, points: &[BatteryPoint]) -> String {
+    let mut out = String::new();
+    for p in points {
+        let _ = writeln!(
+            out,
+            "| {policy} | {} | {} | {:.2} | {:.2} | {:+.1} ± {:.1} % | {} |",
+            p.channel,
+            p.seeds,
+            p.mean_batteries,
+            p.mean_no_batteries,
+            100.0 * p.loss,
+            100.0 * p.loss_half_width,
+            p.stale_view_collisions
+        );
+    }
+    out
+}
