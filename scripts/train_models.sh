@@ -63,6 +63,11 @@ declare -A ARGS=(
     # Each exported as ddql_n4.
     [ddql_n4_offer3000]="$N4_OFFER --episodes 600 --planner-labels 3000 --init-from $RUNS/ddql_n4_offer/best.pt --lr 1e-4 --epsilon-start 0.1"
     [ddql_n4_offer3000b]="$N4_OFFER --episodes 600 --planner-labels 3000 --init-from $RUNS/ddql_n4_offer3000/best.pt --lr 5e-5 --epsilon-start 0.1"
+    # Session 23, a trial not shipped: from ddql_n4_offer3000's best, 400
+    # episodes labelled at 10 000 iterations (two environments, labelled
+    # in parallel), every 80 episodes' net kept and the choice made on
+    # 3000 seed-1 episodes; held out it was no better (docs/RESULTS.md).
+    [try_ddql_n4_offer10k]="$N4_OFFER --episodes 400 --planner-labels 10000 --envs 2 --eval-every 80 --eval-episodes 3000 --init-from $RUNS/ddql_n4_offer3000/best.pt --lr 5e-5 --epsilon-start 0.1"
     # Session 21: the training-cost recipe, ddql_n3's over 1400 episodes
     # inside the 30-minute cap, every 100 episodes' net kept (the run's own
     # choice, its best seed-1 evaluation, is the figure reported; the kept
@@ -85,7 +90,8 @@ names=("$@")
 for name in "${names[@]}"; do
     [ -n "${ARGS[$name]+set}" ] || { echo "train_models.sh: no recipe named $name" >&2; exit 2; }
     export_args=(--export models --name "${name%_offer*}")
-    [[ $name == cmp_* || $name == cost_* ]] && export_args=()
+    # Comparisons, cost measurements and trials are written to RUNS only.
+    [[ $name == cmp_* || $name == cost_* || $name == try_* ]] && export_args=()
     # shellcheck disable=SC2086
     # A later --threads (in ARGS) wins over COMMON's.
     python -m trainer_export train --map-dir "$MAP" $COMMON ${ARGS[$name]} \
