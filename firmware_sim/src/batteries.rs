@@ -4,13 +4,13 @@
 //!
 //! A pair shares its seed, so its deploy cells, failure draws and channel
 //! are the same with batteries as without: the difference is what the
-//! charges did. The interval is [`sweep::retention_interval`]'s delta
-//! method for a ratio of paired means.
+//! charges did. The interval is the delta method for a ratio of paired
+//! means ([`Interval::ratio_of_paired_means`]), as the loss sweep's.
 
 use std::fmt::Write as _;
 
+use crate::compare::Interval;
 use crate::mission::MissionReport;
-use crate::sweep;
 
 /// One channel of the scenario, over seeds `0..seeds`.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,7 +56,7 @@ pub fn run(
             pairs.push((f64::from(on.reward), f64::from(off.reward)));
         }
         let n = pairs.len() as f64;
-        let ratio = sweep::retention_interval(pairs.iter().copied());
+        let ratio = Interval::ratio_of_paired_means(pairs.iter().copied());
         points.push(BatteryPoint {
             channel: channel.clone(),
             seeds,

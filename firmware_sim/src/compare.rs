@@ -86,6 +86,28 @@ impl Interval {
         Interval { mean, half_width }
     }
 
+    /// The ratio ρ = mean(a) / mean(b) of `(a, b)` pairs (the same seed
+    /// under two conditions), and its 95 % interval by the delta method
+    /// for a ratio of paired means: the half-width of the mean of
+    /// `a − ρ · b` over |mean(b)|. ρ is 0 (and the width NaN) where
+    /// mean(b) is 0.
+    pub fn ratio_of_paired_means(pairs: impl IntoIterator<Item = (f64, f64)>) -> Interval {
+        let pairs: Vec<(f64, f64)> = pairs.into_iter().collect();
+        let base = Interval::of(pairs.iter().map(|p| p.1)).mean;
+        if base.is_nan() || base.abs() <= f64::EPSILON {
+            return Interval {
+                mean: 0.0,
+                half_width: f64::NAN,
+            };
+        }
+        let rho = Interval::of(pairs.iter().map(|p| p.0)).mean / base;
+        let residual = Interval::of(pairs.iter().map(|(a, b)| a - rho * b));
+        Interval {
+            mean: rho,
+            half_width: residual.half_width / base.abs(),
+        }
+    }
+
     /// The whole interval is above zero.
     pub fn above_zero(&self) -> bool {
         self.mean - self.half_width > 0.0

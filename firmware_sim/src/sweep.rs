@@ -71,7 +71,7 @@ pub struct SweepPoint {
     /// Mean reward over the perfect channel's mean reward.
     pub retention: f64,
     /// Half-width of its 95 % confidence interval, paired by seed
-    /// ([`retention_interval`]).
+    /// ([`Interval::ratio_of_paired_means`]).
     pub retention_half_width: f64,
     pub collisions: u32,
     pub stale_view_collisions: u32,
@@ -130,7 +130,7 @@ pub fn run(
             }
             let these = &rows[first..];
             let mean_reward = mean(these.iter().map(|r| f64::from(r.reward)));
-            let retention = retention_interval(
+            let retention = Interval::ratio_of_paired_means(
                 these
                     .iter()
                     .map(|r| (f64::from(r.reward), f64::from(r.perfect_reward))),
@@ -151,28 +151,6 @@ pub fn run(
         rows,
         points,
     })
-}
-
-/// The retention ρ = R̄(lossy) / R̄(perfect) of `(lossy, perfect)`
-/// rewards of the same seeds, and its 95 % interval by the delta method
-/// for a ratio of paired means: the half-width of the mean of
-/// `lossy − ρ · perfect` over R̄(perfect). ρ is 0 (and the width NaN)
-/// where the perfect mean is 0.
-pub fn retention_interval(pairs: impl Iterator<Item = (f64, f64)>) -> Interval {
-    let pairs: Vec<(f64, f64)> = pairs.collect();
-    let perfect = mean(pairs.iter().map(|p| p.1));
-    if perfect.abs() <= f64::EPSILON {
-        return Interval {
-            mean: 0.0,
-            half_width: f64::NAN,
-        };
-    }
-    let rho = mean(pairs.iter().map(|p| p.0)) / perfect;
-    let residual = Interval::of(pairs.iter().map(|(lossy, perfect)| lossy - rho * perfect));
-    Interval {
-        mean: rho,
-        half_width: residual.half_width / perfect.abs(),
-    }
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {

@@ -93,3 +93,26 @@ fn pairs_are_taken_episode_by_episode() {
     );
     assert_eq!(paired[0].difference, by_hand);
 }
+
+#[test]
+fn a_ratio_of_paired_means_is_the_delta_method_worked_by_hand() {
+    // Worked by hand: b = 10, 20, 30 (mean 20), a = 9, 18, 30 (mean 19):
+    // ρ = 0.95; residuals a − 0.95 · b = −0.5, −1, 1.5 (mean 0, sample
+    // variance 1.75); half-width 1.96 · √(1.75 / 3) / 20.
+    let r = Interval::ratio_of_paired_means([(9.0, 10.0), (18.0, 20.0), (30.0, 30.0)]);
+    assert!((r.mean - 0.95).abs() < 1e-12, "{r:?}");
+    let expected = 1.96 * (1.75f64 / 3.0).sqrt() / 20.0;
+    assert!(
+        (r.half_width - expected).abs() < 1e-12,
+        "{r:?} against {expected}"
+    );
+    // Equal on every pair is ratio 1, exactly, with no width.
+    let same = Interval::ratio_of_paired_means([(5.0, 5.0), (7.0, 7.0)]);
+    assert_eq!((same.mean, same.half_width), (1.0, 0.0));
+    // No base to divide by: ratio 0, width unknown.
+    for zero in [vec![(1.0, 0.0), (2.0, 0.0)], vec![]] {
+        let r = Interval::ratio_of_paired_means(zero);
+        assert_eq!(r.mean, 0.0);
+        assert!(r.half_width.is_nan());
+    }
+}

@@ -86,23 +86,6 @@ fn a_sweep_of_real_missions_keeps_its_books() {
 }
 
 #[test]
-fn retention_interval_is_the_delta_method_on_paired_seeds() {
-    // Worked by hand: perfect 10, 20, 30 (mean 20), lossy 9, 18, 30 (mean
-    // 19): ρ = 0.95; residuals lossy − 0.95 · perfect = −0.5, −1, 1.5 (mean
-    // 0, sample variance 1.75); half-width 1.96 · √(1.75 / 3) / 20.
-    let r = sweep::retention_interval([(9.0, 10.0), (18.0, 20.0), (30.0, 30.0)].into_iter());
-    assert!((r.mean - 0.95).abs() < 1e-12, "{r:?}");
-    let expected = 1.96 * (1.75f64 / 3.0).sqrt() / 20.0;
-    assert!(
-        (r.half_width - expected).abs() < 1e-12,
-        "{r:?} against {expected}"
-    );
-    // Losing nothing on every seed is retention 1, exactly, with no width.
-    let same = sweep::retention_interval([(5.0, 5.0), (7.0, 7.0)].into_iter());
-    assert_eq!((same.mean, same.half_width), (1.0, 0.0));
-}
-
-#[test]
 fn bad_sweep_arguments_are_refused_by_name() {
     let never = |_: &str, _: u64| -> Result<mission::MissionReport, String> {
         unreachable!("no mission runs")
