@@ -55,13 +55,12 @@ pub fn run(
             stale += on.collisions_stale_view + off.collisions_stale_view;
             pairs.push((f64::from(on.reward), f64::from(off.reward)));
         }
-        let n = pairs.len() as f64;
         let ratio = Interval::ratio_of_paired_means(pairs.iter().copied());
         points.push(BatteryPoint {
             channel: channel.clone(),
             seeds,
-            mean_batteries: pairs.iter().map(|p| p.0).sum::<f64>() / n,
-            mean_no_batteries: pairs.iter().map(|p| p.1).sum::<f64>() / n,
+            mean_batteries: Interval::of(pairs.iter().map(|p| p.0)).mean,
+            mean_no_batteries: Interval::of(pairs.iter().map(|p| p.1)).mean,
             loss: ratio.mean - 1.0,
             loss_half_width: ratio.half_width,
             stale_view_collisions: stale,

@@ -833,11 +833,13 @@ fn run_batteries(args: BatteriesArgs) -> Result<(), String> {
             &AutopilotArgs::default(),
         )
     })?;
-    let policy = &args.fleet.policy;
+    // A model by its file's stem, as `compare` names it; a baseline as given.
+    let policy = std::path::Path::new(&args.fleet.policy);
     let mut name = policy
-        .strip_suffix(".onnx")
-        .and_then(|p| std::path::Path::new(p).file_name())
-        .map_or(policy.clone(), |stem| stem.to_string_lossy().into_owned());
+        .file_stem()
+        .unwrap_or(policy.as_os_str())
+        .to_string_lossy()
+        .into_owned();
     if let Some(iterations) = args.fleet.planner {
         name += &format!("+planner:{iterations}");
     }
