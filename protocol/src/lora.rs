@@ -109,6 +109,19 @@ mod tests {
         );
     }
 
+    /// Worked by hand from the datasheet formula: SF7, 16 bytes, implicit
+    /// header, no CRC → 8·16 − 28 + 28 + 0 − 20 = 108 bits, ceil(108/28) = 4
+    /// blocks of 5 symbols, 8 + 20 + 12.25 = 40.25 symbols of 1.024 ms.
+    #[test]
+    fn sixteen_bytes_at_sf7_without_header_or_crc_by_hand() {
+        let bare = LoraParams {
+            explicit_header: false,
+            crc: false,
+            ..LoraParams::eu868(7)
+        };
+        assert_eq!(bare.airtime(16), Duration::from_micros(41_216));
+    }
+
     #[test]
     fn low_data_rate_optimisation_starts_at_16_ms_symbols() {
         assert!(!LoraParams::eu868(10).low_data_rate_optimize());

@@ -426,3 +426,14 @@ pub fn nearest_step(low: u8, local_step: u32) -> Option<u32> {
     let delta = i32::from(low.wrapping_sub(local_step as u8) as i8);
     local_step.checked_add_signed(delta)
 }
+
+#[cfg(test)]
+mod tests {
+    /// The size bounds above are built from it: the larger of two, either way round.
+    #[test]
+    fn max_is_the_larger_either_way_round() {
+        assert_eq!(super::max(3, 2), 3);
+        assert_eq!(super::max(2, 3), 3);
+        assert_eq!(super::max(4, 4), 4);
+    }
+}

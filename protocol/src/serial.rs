@@ -46,6 +46,30 @@ mod tests {
         assert_eq!(&back[..m], &frame);
     }
 
+    /// COBS adds one byte per 254 data bytes at most: a 51-byte frame
+    /// without zeros is 1 + 51 bytes, and the delimiter, 53 in all.
+    #[test]
+    fn the_longest_frame_fills_the_longest_serial_line_exactly() {
+        assert_eq!(MAX_SERIAL_LEN, 53);
+        let frame = [0x11u8; MAX_FRAME_LEN];
+        let mut wire = [0u8; MAX_SERIAL_LEN];
+        assert_eq!(encode(&frame, &mut wire), Ok(MAX_SERIAL_LEN));
+        assert_eq!(wire[0], 52);
+        let mut back = [0u8; MAX_FRAME_LEN];
+        assert_eq!(decode(&wire, &mut back), Ok(MAX_FRAME_LEN));
+        assert_eq!(back, frame);
+    }
+
+    #[test]
+    fn bytes_after_the_delimiter_are_refused() {
+        let mut out = [0u8; 8];
+        assert_eq!(decode(&[0x02, 0x10, 0x00], &mut out), Ok(1));
+        assert_eq!(
+            decode(&[0x02, 0x10, 0x00, 0x02, 0x11], &mut out),
+            Err(Error::CobsInvalid)
+        );
+    }
+
     #[test]
     fn junk_and_small_buffers_are_errors() {
         let mut out = [0u8; 4];

@@ -721,3 +721,225 @@ mod frame_view {
         );
     }
 }
+
+/// The edges of every length and field check: the last value taken and
+/// the first refused, so that a check one off in either direction fails.
+mod edges {
+    use super::*;
+    use protocol::FrameView;
+
+    /// A short-form frame of `len` bytes from boat 2 (the report vector's
+    /// envelope) with a payload of zeros and a MIC of zeros.
+    fn short_frame_of(len: usize) -> Vec<u8> {
+        let mut f = vec![0u8; len];
+        f[..SHORT_HEADER_LEN].copy_from_slice(&vectors::report().frame[..SHORT_HEADER_LEN]);
+        f
+    }
+
+    fn primed_receiver() -> Receiver {
+        let mut rx = receiver();
+        rx.prime(2, vectors::report().header.seq);
+        rx
+    }
+
+    #[test]
+    fn the_shortest_and_longest_frames_are_judged_by_their_mic() {
+        // 3 header + 1 payload + 4 MIC = 8 bytes: long enough, so it is the
+        // MIC that refuses it; 7 bytes are too short to read.
+        let shortest = SHORT_HEADER_LEN + 1 + MIC_LEN;
+        assert_eq!(shortest, 8);
+        assert_eq!(
+            primed_receiver().open(&short_frame_of(shortest)),
+            Err(Error::DecodeBadMic)
+        );
+        assert_eq!(
+            primed_receiver().open(&short_frame_of(shortest - 1)),
+            Err(Error::DecodeTruncated)
+        );
+        assert_eq!(
+            primed_receiver().open(&short_frame_of(MAX_FRAME_LEN)),
+            Err(Error::DecodeBadMic)
+        );
+        assert_eq!(
+            primed_receiver().open(&short_frame_of(MAX_FRAME_LEN + 1)),
+            Err(Error::DecodeTooLong)
+        );
+    }
+
+    #[test]
+    fn a_checked_view_takes_exactly_the_lengths_its_accessors_can_read() {
+        let short = SHORT_HEADER_LEN + 1 + MIC_LEN;
+        assert!(FrameView::new_checked(&short_frame_of(short)[..]).is_ok());
+        assert_eq!(
+            FrameView::new_checked(&short_frame_of(short - 1)[..]),
+            Err(Error::DecodeTruncated)
+        );
+        assert!(FrameView::new_checked(&short_frame_of(MAX_FRAME_LEN)[..]).is_ok());
+        // A long-form header (6 bytes) with one payload byte and the MIC.
+        let hello = vectors::hello().frame;
+        let long = LONG_HEADER_LEN + 1 + MIC_LEN;
+        assert_eq!(long, 11);
+        assert!(FrameView::new_checked(&hello[..long]).is_ok());
+        assert_eq!(
+            FrameView::new_checked(&hello[..long - 1]),
+            Err(Error::DecodeTruncated)
+        );
+    }
+
+    /// The long form carries all 32 sequence bits big-endian: epoch 0x1234,
+    /// counter 0x0056 is 12 34 00 56 on air (bytes 2..6), read back whole.
+    #[test]
+    fn the_long_form_carries_the_epoch_in_its_first_two_sequence_bytes() {
+        let header = protocol::frame::Header {
+            version: PROTOCOL_VERSION,
+            fleet: FLEET,
+            sender: 3,
+            seq: 0x1234_0056,
+            form: SeqForm::Long,
+        };
+        let mut out = [0u8; MAX_FRAME_LEN];
+        let n = frame::seal(&vectors::KEY, &header, &sample_report(1), &mut out).unwrap();
+        assert_eq!(&out[2..6], &[0x12, 0x34, 0x00, 0x56]);
+        let view = FrameView::new_checked(&out[..n]).unwrap();
+        assert_eq!(view.seq_bits(), 0x1234_0056);
+        let mut rx = receiver();
+        assert_eq!(rx.open(&out[..n]).unwrap().header, header);
+        let window = rx.window(3).expect("the accepted frame opened a window");
+        assert_eq!(window.top(), 0x1234_0056);
+    }
+
+    /// The version is four bits: 15 fits, 16 does not.
+    #[test]
+    fn seal_takes_every_four_bit_version_and_no_more() {
+        let mut header = vectors::report().header;
+        let mut out = [0u8; MAX_FRAME_LEN];
+        header.version = 0x0f;
+        let n = frame::seal(&vectors::KEY, &header, &sample_report(1), &mut out).unwrap();
+        assert_eq!(out[0] >> 4, 0x0f);
+        assert_eq!(n, SHORT_HEADER_LEN + Report::MAX_SIZE + 1 + MIC_LEN);
+        header.version = 0x10;
+        assert_eq!(
+            frame::seal(&vectors::KEY, &header, &sample_report(1), &mut out),
+            Err(Error::EncodeInvalidField)
+        );
+    }
+
+    #[test]
+    fn the_first_frames_of_an_epoch_and_every_hello_go_long() {
+        let report = sample_report(1);
+        let last_long = u32::from(LONG_FRAMES_PER_EPOCH) - 1;
+        assert_eq!(frame::default_form(&report, 0x7_0000), SeqForm::Long);
+        assert_eq!(
+            frame::default_form(&report, 0x7_0000 | last_long),
+            SeqForm::Long
+        );
+        assert_eq!(
+            frame::default_form(&report, 0x7_0000 | (last_long + 1)),
+            SeqForm::Short
+        );
+        assert_eq!(
+            frame::default_form(&vectors::hello().message, 0x7_0100),
+            SeqForm::Long
+        );
+    }
+
+    #[test]
+    fn a_transmitter_reports_the_identity_it_was_made_with() {
+        let tx = Transmitter::new(vectors::KEY, 0x51, 6, 0x0203).unwrap();
+        assert_eq!((tx.fleet(), tx.sender(), tx.epoch()), (0x51, 6, 0x0203));
+        assert_eq!(tx.next_seq(), Some(0x0203_0000));
+        assert!(!vectors::report().header.is_empty());
+    }
+}
+
+mod numbers {
+    use super::*;
+    use protocol::nearest_step;
+
+    #[test]
+    fn codes_past_the_nine_moves_are_no_move() {
+        assert_eq!(Move::from_code(8), Some(Move::Stay));
+        for code in [9u8, 10, 0x7f, u8::MAX] {
+            assert_eq!(Move::from_code(code), None, "code {code}");
+        }
+    }
+
+    /// Serial-number arithmetic over 8 bits (RFC 1982): the step whose low
+    /// byte is `low` nearest to the receiver's step, up to 127 ahead and 128
+    /// behind. Worked by hand around step 1000 (0x3E8, low byte 0xE8).
+    #[test]
+    fn a_step_is_rebuilt_from_its_low_byte_nearest_to_ours() {
+        assert_eq!(nearest_step(0xE8, 1000), Some(1000));
+        assert_eq!(nearest_step(0xE9, 1000), Some(1001));
+        assert_eq!(nearest_step(0xE7, 1000), Some(999));
+        // Across the byte's wrap: 0x02 just after 0x3FF is 0x402.
+        assert_eq!(nearest_step(0x02, 0x3FF), Some(0x402));
+        assert_eq!(nearest_step(0xFE, 0x401), Some(0x3FE));
+        // 127 ahead is ahead; 128 away counts as behind.
+        assert_eq!(nearest_step(0xE8u8.wrapping_add(127), 1000), Some(1127));
+        assert_eq!(nearest_step(0xE8u8.wrapping_add(128), 1000), Some(872));
+        // Near the start of a mission, nothing before step 0.
+        assert_eq!(nearest_step(200, 10), None);
+        assert_eq!(nearest_step(0, 0), Some(0));
+    }
+}
+
+mod messages {
+    use super::*;
+
+    /// Every refusal reads as one line naming its phase; no two alike.
+    #[test]
+    fn every_error_reads_as_one_line_naming_its_phase() {
+        let all = [
+            Error::EncodeBufferTooSmall,
+            Error::EncodeTooLong,
+            Error::EncodeEpochExhausted,
+            Error::EncodeInvalidSender(9),
+            Error::EncodeInvalidField,
+            Error::DecodeTruncated,
+            Error::DecodeTooLong,
+            Error::DecodeWrongVersion(3),
+            Error::DecodeWrongFleet(7),
+            Error::DecodeUnknownSender(5),
+            Error::DecodeNoSequenceContext,
+            Error::DecodeBadMic,
+            Error::DecodeReplayed,
+            Error::DecodeStale,
+            Error::DecodeMalformedPayload,
+            Error::DecodeTrailingBytes,
+            Error::DecodeEpochMismatch,
+            Error::CobsInvalid,
+            Error::CobsBufferTooSmall,
+        ];
+        let mut seen = std::collections::BTreeSet::new();
+        for e in all {
+            let text = e.to_string();
+            let phase = match format!("{e:?}") {
+                d if d.starts_with("Encode") => "encode: ",
+                d if d.starts_with("Decode") => "decode: ",
+                _ => "cobs: ",
+            };
+            assert!(text.starts_with(phase), "{e:?}: {text:?}");
+            assert!(
+                text.len() > phase.len() + 8 && !text.contains('\n'),
+                "{e:?}: {text:?}"
+            );
+            assert!(
+                seen.insert(text.clone()),
+                "{e:?} reads like another: {text:?}"
+            );
+        }
+        assert_eq!(
+            Error::DecodeTooLong.to_string(),
+            "decode: frame longer than the 51-byte limit"
+        );
+        assert!(Error::DecodeWrongFleet(7).to_string().contains("id 7"));
+    }
+
+    #[test]
+    fn a_fleet_key_never_prints_its_bytes() {
+        let key = FleetKey([0xab; 16]);
+        assert_eq!(format!("{key:?}"), "FleetKey(..)");
+        assert_eq!(format!("{:?}", Some(key)), "Some(FleetKey(..))");
+    }
+}
