@@ -38,6 +38,14 @@ fn seal(tx: &mut Transmitter, message: &Message) -> Vec<u8> {
     out[..n].to_vec()
 }
 
+/// A short-form frame of `len` bytes from boat 2 (the report vector's
+/// envelope) with a payload of zeros and a MIC of zeros.
+fn short_frame_of(len: usize) -> Vec<u8> {
+    let mut f = vec![0u8; len];
+    f[..SHORT_HEADER_LEN].copy_from_slice(&vectors::report().frame[..SHORT_HEADER_LEN]);
+    f
+}
+
 /// A transmitter already past its long-form frames, so it sends short ones.
 fn warmed_transmitter(sender: u8, epoch: u16, rx: &mut Receiver) -> Transmitter {
     let mut tx = Transmitter::new(vectors::KEY, FLEET, sender, epoch).unwrap();
@@ -409,6 +417,19 @@ mod rejections {
         assert_eq!(rx.open(&f[..15]), Err(Error::DecodeBadMic));
         let long = [0x10u8; MAX_FRAME_LEN + 1];
         assert_eq!(rx.open(&long), Err(Error::DecodeTooLong));
+        // The edges: 3 header + 1 payload + 4 MIC = 8 bytes and 51 bytes
+        // are long enough, so it is the MIC that refuses them.
+        let shortest = SHORT_HEADER_LEN + 1 + MIC_LEN;
+        assert_eq!(shortest, 8);
+        assert_eq!(rx.open(&short_frame_of(shortest)), Err(Error::DecodeBadMic));
+        assert_eq!(
+            rx.open(&short_frame_of(MAX_FRAME_LEN)),
+            Err(Error::DecodeBadMic)
+        );
+        assert_eq!(
+            rx.open(&short_frame_of(MAX_FRAME_LEN + 1)),
+            Err(Error::DecodeTooLong)
+        );
         // A long-form header needs 11 bytes before the MIC can even be read.
         assert_eq!(
             rx.open(&vectors::hello().frame[..10]),
@@ -707,10 +728,21 @@ mod frame_view {
     }
 
     #[test]
-    fn a_checked_view_refuses_what_its_accessors_could_not_read() {
+    fn a_checked_view_takes_exactly_what_its_accessors_can_read() {
         assert_eq!(FrameView::new_checked(&[][..]), Err(Error::DecodeTruncated));
+        let short = SHORT_HEADER_LEN + 1 + MIC_LEN;
+        assert!(FrameView::new_checked(&short_frame_of(short)[..]).is_ok());
+        assert_eq!(
+            FrameView::new_checked(&short_frame_of(short - 1)[..]),
+            Err(Error::DecodeTruncated)
+        );
+        assert!(FrameView::new_checked(&short_frame_of(MAX_FRAME_LEN)[..]).is_ok());
         let hello = vectors::hello().frame;
-        // A long-form header announced, not there.
+        // A long-form header (6 bytes) with one payload byte and the MIC;
+        // one byte less and the header is announced, not there.
+        let long = LONG_HEADER_LEN + 1 + MIC_LEN;
+        assert_eq!(long, 11);
+        assert!(FrameView::new_checked(&hello[..long]).is_ok());
         assert_eq!(
             FrameView::new_checked(&hello[..LONG_HEADER_LEN + MIC_LEN]),
             Err(Error::DecodeTruncated)
@@ -722,69 +754,12 @@ mod frame_view {
     }
 }
 
-/// The edges of every length and field check: the last value taken and
-/// the first refused, so that a check one off in either direction fails.
+/// The edges of the field checks: the last value taken and the first
+/// refused, so that a check one off in either direction fails (the length
+/// edges are with the truncation and view tests).
 mod edges {
     use super::*;
     use protocol::FrameView;
-
-    /// A short-form frame of `len` bytes from boat 2 (the report vector's
-    /// envelope) with a payload of zeros and a MIC of zeros.
-    fn short_frame_of(len: usize) -> Vec<u8> {
-        let mut f = vec![0u8; len];
-        f[..SHORT_HEADER_LEN].copy_from_slice(&vectors::report().frame[..SHORT_HEADER_LEN]);
-        f
-    }
-
-    fn primed_receiver() -> Receiver {
-        let mut rx = receiver();
-        rx.prime(2, vectors::report().header.seq);
-        rx
-    }
-
-    #[test]
-    fn the_shortest_and_longest_frames_are_judged_by_their_mic() {
-        // 3 header + 1 payload + 4 MIC = 8 bytes: long enough, so it is the
-        // MIC that refuses it; 7 bytes are too short to read.
-        let shortest = SHORT_HEADER_LEN + 1 + MIC_LEN;
-        assert_eq!(shortest, 8);
-        assert_eq!(
-            primed_receiver().open(&short_frame_of(shortest)),
-            Err(Error::DecodeBadMic)
-        );
-        assert_eq!(
-            primed_receiver().open(&short_frame_of(shortest - 1)),
-            Err(Error::DecodeTruncated)
-        );
-        assert_eq!(
-            primed_receiver().open(&short_frame_of(MAX_FRAME_LEN)),
-            Err(Error::DecodeBadMic)
-        );
-        assert_eq!(
-            primed_receiver().open(&short_frame_of(MAX_FRAME_LEN + 1)),
-            Err(Error::DecodeTooLong)
-        );
-    }
-
-    #[test]
-    fn a_checked_view_takes_exactly_the_lengths_its_accessors_can_read() {
-        let short = SHORT_HEADER_LEN + 1 + MIC_LEN;
-        assert!(FrameView::new_checked(&short_frame_of(short)[..]).is_ok());
-        assert_eq!(
-            FrameView::new_checked(&short_frame_of(short - 1)[..]),
-            Err(Error::DecodeTruncated)
-        );
-        assert!(FrameView::new_checked(&short_frame_of(MAX_FRAME_LEN)[..]).is_ok());
-        // A long-form header (6 bytes) with one payload byte and the MIC.
-        let hello = vectors::hello().frame;
-        let long = LONG_HEADER_LEN + 1 + MIC_LEN;
-        assert_eq!(long, 11);
-        assert!(FrameView::new_checked(&hello[..long]).is_ok());
-        assert_eq!(
-            FrameView::new_checked(&hello[..long - 1]),
-            Err(Error::DecodeTruncated)
-        );
-    }
 
     /// The long form carries all 32 sequence bits big-endian: epoch 0x1234,
     /// counter 0x0056 is 12 34 00 56 on air (bytes 2..6), read back whole.
