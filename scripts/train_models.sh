@@ -36,6 +36,9 @@ EQUAL="--episodes 1000 --gamma 0.8 --legal-moves --lr-schedule cosine --lr-final
 # The N = 4 continuation stages (session 22): ddql_n4's recipe with the
 # learner's own move offered to the teacher, every 150 episodes' net kept.
 N4_OFFER="--agents 4 --algorithm ddql $FIELD $DILATED $LABELS --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --max-seconds 3600 --eval-every 150 --keep-checkpoints"
+# A deeper trunk for the N = 4 trial (session 25): five dilated layers.
+DEEP="--trunk field --filters 32 --conv-layers 5 --target-sync-episodes 10 --dilations 1,2,4,2,1"
+N4_DEEP_OFFER="--agents 4 --algorithm ddql $DEEP $LABELS --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --eval-every 150 --keep-checkpoints"
 declare -A ARGS=(
     # Session 19: 2700 episodes on two threads, labelled by the carrying
     # teacher, each move's margin graded by the planner's objective, no
@@ -68,6 +71,13 @@ declare -A ARGS=(
     # in parallel), every 80 episodes' net kept and the choice made on
     # 3000 seed-1 episodes; held out it was no better (docs/RESULTS.md).
     [try_ddql_n4_offer10k]="$N4_OFFER --episodes 400 --planner-labels 10000 --envs 2 --eval-every 80 --eval-episodes 3000 --init-from $RUNS/ddql_n4_offer3000/best.pt --lr 5e-5 --epsilon-start 0.1"
+    # Session 25, a trial: ddql_n4's recipe on a deeper trunk (five
+    # dilated layers, 1, 2, 4, 2, 1), then one stage labelled at the boat's
+    # budget with the learner's move offered, every 150 episodes' net
+    # kept. The choice is the second stage's best seed-1 evaluation; it is
+    # shipped only if it beats the shipped net on the held-out seed.
+    [try_ddql_n4_deep]="--agents 4 --algorithm ddql --episodes 1800 $DEEP $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 4200"
+    [try_ddql_n4_deep_offer3000]="$N4_DEEP_OFFER --episodes 600 --planner-labels 3000 --init-from $RUNS/try_ddql_n4_deep/best.pt --lr 1e-4 --epsilon-start 0.1 --max-seconds 1800"
     # Session 21: the training-cost recipe, ddql_n3's over 1400 episodes
     # inside the 30-minute cap, every 100 episodes' net kept (the run's own
     # choice, its best seed-1 evaluation, is the figure reported; the kept
