@@ -74,8 +74,9 @@ declare -A ARGS=(
     # Session 25, a trial: ddql_n4's recipe on a deeper trunk (five
     # dilated layers, 1, 2, 4, 2, 1), then one stage labelled at the boat's
     # budget with the learner's move offered, every 150 episodes' net
-    # kept. The choice is the second stage's best seed-1 evaluation; it is
-    # shipped only if it beats the shipped net on the held-out seed.
+    # kept. The choice is the second stage's best seed-1 evaluation, to be
+    # shipped only if it beat the shipped net on the held-out seed; it did
+    # not (the first stage's best, -0.26 held out; docs/RESULTS.md).
     [try_ddql_n4_deep]="--agents 4 --algorithm ddql --episodes 1800 $DEEP $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 4200"
     [try_ddql_n4_deep_offer3000]="$N4_DEEP_OFFER --episodes 600 --planner-labels 3000 --init-from $RUNS/try_ddql_n4_deep/best.pt --lr 1e-4 --epsilon-start 0.1 --max-seconds 1800"
     # Session 21: the training-cost recipe, ddql_n3's over 1400 episodes
