@@ -36,9 +36,9 @@ EQUAL="--episodes 1000 --gamma 0.8 --legal-moves --lr-schedule cosine --lr-final
 # The N = 4 continuation stages (session 22): ddql_n4's recipe with the
 # learner's own move offered to the teacher, every 150 episodes' net kept.
 N4_OFFER="--agents 4 --algorithm ddql $FIELD $DILATED $LABELS --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --max-seconds 3600 --eval-every 150 --keep-checkpoints"
-# A deeper trunk for the N = 4 trial (session 25): five dilated layers.
-DEEP="--trunk field --filters 32 --conv-layers 5 --target-sync-episodes 10 --dilations 1,2,4,2,1"
-N4_DEEP_OFFER="--agents 4 --algorithm ddql $DEEP $LABELS --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --eval-every 150 --keep-checkpoints"
+# A deeper trunk for the N = 4 trial (session 25): five dilated layers
+# (later flags win, so these override FIELD's and DILATED's).
+DEEP="--conv-layers 5 --dilations 1,2,4,2,1"
 declare -A ARGS=(
     # Session 19: 2700 episodes on two threads, labelled by the carrying
     # teacher, each move's margin graded by the planner's objective, no
@@ -77,8 +77,8 @@ declare -A ARGS=(
     # kept. The choice is the second stage's best seed-1 evaluation, to be
     # shipped only if it beat the shipped net on the held-out seed; it did
     # not (the first stage's best, -0.26 held out; docs/RESULTS.md).
-    [try_ddql_n4_deep]="--agents 4 --algorithm ddql --episodes 1800 $DEEP $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 4200"
-    [try_ddql_n4_deep_offer3000]="$N4_DEEP_OFFER --episodes 600 --planner-labels 3000 --init-from $RUNS/try_ddql_n4_deep/best.pt --lr 1e-4 --epsilon-start 0.1 --max-seconds 1800"
+    [try_ddql_n4_deep]="--agents 4 --algorithm ddql --episodes 1800 $FIELD $DILATED $DEEP $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 4200"
+    [try_ddql_n4_deep_offer3000]="$N4_OFFER $DEEP --episodes 600 --planner-labels 3000 --init-from $RUNS/try_ddql_n4_deep/best.pt --lr 1e-4 --epsilon-start 0.1 --max-seconds 1800"
     # Session 21: the training-cost recipe, ddql_n3's over 1400 episodes
     # inside the 30-minute cap, every 100 episodes' net kept (the run's own
     # choice, its best seed-1 evaluation, is the figure reported; the kept
