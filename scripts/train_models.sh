@@ -79,6 +79,14 @@ declare -A ARGS=(
     # not (the first stage's best, -0.26 held out; docs/RESULTS.md).
     [try_ddql_n4_deep]="--agents 4 --algorithm ddql --episodes 1800 $FIELD $DILATED $DEEP $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 4200"
     [try_ddql_n4_deep_offer3000]="$N4_OFFER $DEEP --episodes 600 --planner-labels 3000 --init-from $RUNS/try_ddql_n4_deep/best.pt --lr 1e-4 --epsilon-start 0.1 --max-seconds 1800"
+    # Session 26, a trial: the shipped chain's other two stages on the
+    # deeper trunk, from try_ddql_n4_deep's best: ddql_n4_offer's recipe
+    # (1000 iterations), then ddql_n4_offer3000's from that stage's best.
+    # The choice is the last stage's best seed-1 evaluation, as for the
+    # shipped net; it is shipped only if it beats the shipped net on both
+    # held-out seeds, 11 and 31 (docs/RESULTS.md).
+    [try_ddql_n4_deepchain_offer]="$N4_OFFER $DEEP --episodes 900 --init-from $RUNS/try_ddql_n4_deep/best.pt --lr 1e-4 --epsilon-start 0.2"
+    [try_ddql_n4_deepchain_offer3000]="$N4_OFFER $DEEP --episodes 600 --planner-labels 3000 --init-from $RUNS/try_ddql_n4_deepchain_offer/best.pt --lr 1e-4 --epsilon-start 0.1"
     # Session 21: the training-cost recipe, ddql_n3's over 1400 episodes
     # inside the 30-minute cap, every 100 episodes' net kept (the run's own
     # choice, its best seed-1 evaluation, is the figure reported; the kept
