@@ -84,7 +84,8 @@ declare -A ARGS=(
     # (1000 iterations), then ddql_n4_offer3000's from that stage's best.
     # The choice is the last stage's best seed-1 evaluation, as for the
     # shipped net; it is shipped only if it beats the shipped net on both
-    # held-out seeds, 11 and 31 (docs/RESULTS.md).
+    # held-out seeds, 11 and 31. It did not (the third stage's last net,
+    # -0.22 on seed 11, +0.12 on seed 31; docs/RESULTS.md).
     [try_ddql_n4_deepchain_offer]="$N4_OFFER $DEEP --episodes 900 --init-from $RUNS/try_ddql_n4_deep/best.pt --lr 1e-4 --epsilon-start 0.2"
     [try_ddql_n4_deepchain_offer3000]="$N4_OFFER $DEEP --episodes 600 --planner-labels 3000 --init-from $RUNS/try_ddql_n4_deepchain_offer/best.pt --lr 1e-4 --epsilon-start 0.1"
     # Session 21: the training-cost recipe, ddql_n3's over 1400 episodes
