@@ -36,7 +36,7 @@ EQUAL="--episodes 1000 --gamma 0.8 --legal-moves --lr-schedule cosine --lr-final
 # The N = 4 continuation stages (session 22): ddql_n4's recipe with the
 # learner's own move offered to the teacher, every 150 episodes' net kept.
 N4_OFFER="--agents 4 --algorithm ddql $FIELD $DILATED $LABELS --planner-labels-carry --planner-labels-offer --graded-margin --threads 2 --max-seconds 3600 --eval-every 150 --keep-checkpoints"
-# A deeper trunk for the N = 4 trial (session 25): five dilated layers
+# A deeper trunk for the N = 4 trials (sessions 25 and 26): five dilated layers
 # (later flags win, so these override FIELD's and DILATED's).
 DEEP="--conv-layers 5 --dilations 1,2,4,2,1"
 declare -A ARGS=(
@@ -71,23 +71,6 @@ declare -A ARGS=(
     # in parallel), every 80 episodes' net kept and the choice made on
     # 3000 seed-1 episodes; held out it was no better (docs/RESULTS.md).
     [try_ddql_n4_offer10k]="$N4_OFFER --episodes 400 --planner-labels 10000 --envs 2 --eval-every 80 --eval-episodes 3000 --init-from $RUNS/ddql_n4_offer3000/best.pt --lr 5e-5 --epsilon-start 0.1"
-    # Session 25, a trial: ddql_n4's recipe on a deeper trunk (five
-    # dilated layers, 1, 2, 4, 2, 1), then one stage labelled at the boat's
-    # budget with the learner's move offered, every 150 episodes' net
-    # kept. The choice is the second stage's best seed-1 evaluation, to be
-    # shipped only if it beat the shipped net on the held-out seed; it did
-    # not (the first stage's best, -0.26 held out; docs/RESULTS.md).
-    [try_ddql_n4_deep]="--agents 4 --algorithm ddql --episodes 1800 $FIELD $DILATED $DEEP $LABELS --planner-labels-carry --graded-margin --threads 2 --max-seconds 4200"
-    [try_ddql_n4_deep_offer3000]="$N4_OFFER $DEEP --episodes 600 --planner-labels 3000 --init-from $RUNS/try_ddql_n4_deep/best.pt --lr 1e-4 --epsilon-start 0.1 --max-seconds 1800"
-    # Session 26, a trial: the shipped chain's other two stages on the
-    # deeper trunk, from try_ddql_n4_deep's best: ddql_n4_offer's recipe
-    # (1000 iterations), then ddql_n4_offer3000's from that stage's best.
-    # The choice is the last stage's best seed-1 evaluation, as for the
-    # shipped net; it is shipped only if it beats the shipped net on both
-    # held-out seeds, 11 and 31. It did not (the third stage's last net,
-    # -0.22 on seed 11, +0.12 on seed 31; docs/RESULTS.md).
-    [try_ddql_n4_deepchain_offer]="$N4_OFFER $DEEP --episodes 900 --init-from $RUNS/try_ddql_n4_deep/best.pt --lr 1e-4 --epsilon-start 0.2"
-    [try_ddql_n4_deepchain_offer3000]="$N4_OFFER $DEEP --episodes 600 --planner-labels 3000 --init-from $RUNS/try_ddql_n4_deepchain_offer/best.pt --lr 1e-4 --epsilon-start 0.1"
     # Session 21: the training-cost recipe, ddql_n3's over 1400 episodes
     # inside the 30-minute cap, every 100 episodes' net kept (the run's own
     # choice, its best seed-1 evaluation, is the figure reported; the kept
@@ -95,6 +78,23 @@ declare -A ARGS=(
     # to RUNS only, not exported: the shipped ddql_n3 is the longer run.
     [cost_ddql_n3]="--agents 3 --algorithm ddql --episodes 1400 $FIELD $DILATED $LABELS --planner-labels-carry --graded-margin --threads 2 --eval-every 100 --keep-checkpoints"
 )
+# The N = 4 trials on a deeper trunk, not shipped: the shipped chain's
+# stages with DEEP and their starting nets set (later flags win).
+# Session 25: ddql_n4's first stage, then one stage as ddql_n4_offer3000
+# (the 1000-iteration stage between them left out). The choice was the
+# second stage's best seed-1 evaluation, to be shipped only if it beat
+# the shipped net on the held-out seed; it did not (the first stage's
+# best, -0.26 held out; docs/RESULTS.md).
+ARGS[try_ddql_n4_deep]="${ARGS[ddql_n4]} $DEEP --max-seconds 4200"
+ARGS[try_ddql_n4_deep_offer3000]="${ARGS[ddql_n4_offer3000]} $DEEP --init-from $RUNS/try_ddql_n4_deep/best.pt --max-seconds 1800"
+# Session 26: the chain's other two stages from try_ddql_n4_deep's best,
+# as ddql_n4_offer then ddql_n4_offer3000. The choice was the last
+# stage's best seed-1 evaluation, as for the shipped net, to be shipped
+# only if it beat the shipped net on both held-out seeds, 11 and 31; it
+# did not (the third stage's last net, -0.22 on seed 11, +0.12 on seed
+# 31; docs/RESULTS.md).
+ARGS[try_ddql_n4_deepchain_offer]="${ARGS[ddql_n4_offer]} $DEEP --init-from $RUNS/try_ddql_n4_deep/best.pt"
+ARGS[try_ddql_n4_deepchain_offer3000]="${ARGS[ddql_n4_offer3000]} $DEEP --init-from $RUNS/try_ddql_n4_deepchain_offer/best.pt"
 for n in 1 2 3 4; do
     for algorithm in dueling idql ddql; do
         name="${algorithm}_n$n"
