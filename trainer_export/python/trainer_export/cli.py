@@ -1,10 +1,12 @@
-"""``python -m trainer_export train|export|evaluate|table|curves``.
+"""``python -m trainer_export train|export|evaluate|table|curves|agreement|imitate``.
 
 ``train`` takes every field of :class:`TrainConfig` as a flag
 (``--batch-size 64``, ``--no-batteries``…) and, with ``--export DIR``, writes
 the ONNX model and its golden vectors when done. ``export`` re-exports the
 best network of a finished run. ``evaluate`` prints a run's Table-3 row.
-``curves`` measures the training speed of finished runs.
+``curves`` measures the training speed of finished runs. ``agreement``
+measures how often a network's moves are its planner teacher's;
+``imitate`` fits a fresh network to that teacher's labels.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import torch
 from .curves import Curve, plot, summarise
 from .evaluate import OnnxPolicy, evaluate
 from .export import export_policy
+from .imitation import collect, fit, report, trunk
 from .train import TrainConfig, make_net, train
 from . import _env
 
@@ -63,6 +66,30 @@ def _load_run(run_dir: str, episode: int | None = None) -> tuple[TrainConfig, to
     return cfg, net, summary
 
 
+def _policy(ns: argparse.Namespace):
+    """The net of ``--run-dir`` or ``--model`` and how it is played: (net,
+    map folder, agents, view, mission steps, batteries)."""
+    if ns.model:
+        net = OnnxPolicy(ns.model)
+        p = net.props
+        training = json.loads(p["training"])
+        map_dir = ns.map_dir or net.repo_map_dir()
+        agents, view, steps = int(p["agents"]), p["input_layout"], int(p["max_idleness"])
+        batteries = training.get("batteries", False) if ns.batteries is None else ns.batteries
+    else:
+        cfg, net, _ = _load_run(ns.run_dir)
+        map_dir, agents, view, steps = cfg.map_dir, cfg.agents, cfg.view, cfg.mission_steps
+        batteries = cfg.batteries if ns.batteries is None else ns.batteries
+    return net, map_dir, agents, view, steps, batteries
+
+
+def _add_policy_flags(p: argparse.ArgumentParser) -> None:
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--run-dir")
+    src.add_argument("--model", help="an exported .onnx, run by ONNX Runtime")
+    p.add_argument("--map-dir", help="with --model: the map folder (default maps/<map_name> of the model)")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m trainer_export", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -77,10 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--episode", type=int,
                    help="the net kept at this evaluation (a run trained with --keep-checkpoints), not the best")
     v = sub.add_parser("evaluate", help="100 greedy episodes of a run or an exported model, Table-3 row as JSON")
-    src = v.add_mutually_exclusive_group(required=True)
-    src.add_argument("--run-dir")
-    src.add_argument("--model", help="an exported .onnx, run by ONNX Runtime")
-    v.add_argument("--map-dir", help="with --model: the map folder (default maps/<map_name> of the model)")
+    _add_policy_flags(v)
     v.add_argument("--batteries", action=argparse.BooleanOptionalAction, default=None,
                    help="default: as trained")
     v.add_argument("--episodes", type=int, default=100)
@@ -95,6 +119,33 @@ def main(argv: list[str] | None = None) -> int:
                                        "optimisation steps, and the time to 95 %% of the final R̄")
     cv.add_argument("runs", nargs="+", help="run folders")
     cv.add_argument("--plot", help="write the two-panel figure (PNG) here")
+    ag = sub.add_parser("agreement", help="how often a network's moves (through the conflict rule) are the planner's "
+                                         "offered them, on the states it visits; JSON")
+    _add_policy_flags(ag)
+    ag.add_argument("--episodes", type=int, default=150)
+    ag.add_argument("--seed", type=int, default=200)
+    ag.add_argument("--iterations", type=int, default=1000, help="the teacher's budget")
+    ag.add_argument("--longer", type=int, default=3000, help="a second teacher's budget, to compare (0: none)")
+    ag.add_argument("--threads", type=int, default=2)
+    im = sub.add_parser("imitate", help="label the states a run's network visits with its planner teacher, then fit "
+                                        "a fresh network of the given trunk to the labels by cross-entropy; JSON lines")
+    im.add_argument("--run-dir", required=True, help="the run whose network plays (and whose map and fleet are used)")
+    im.add_argument("--episodes", type=int, default=1000, help="labelled episodes to fit on")
+    im.add_argument("--seed", type=int, default=100)
+    im.add_argument("--epsilon", type=float, default=0.1, help="share of random legal moves while labelling")
+    im.add_argument("--held-out-episodes", type=int, default=150)
+    im.add_argument("--held-out-seed", type=int, default=200)
+    im.add_argument("--iterations", type=int, default=1000, help="the teacher's budget")
+    im.add_argument("--from-playing", action="store_true",
+                    help="fit the playing network itself (a copy), not a fresh one of the trunk below")
+    im.add_argument("--filters", type=int, default=16)
+    im.add_argument("--conv-layers", type=int, default=5)
+    im.add_argument("--dilations", default="1,2,4,2,1")
+    im.add_argument("--epochs", type=int, default=12)
+    im.add_argument("--lr", type=float, default=1e-3)
+    im.add_argument("--eval-episodes", type=int, default=300, help="then the fitted net's R̄ on these episodes")
+    im.add_argument("--eval-seed", type=int, default=1)
+    im.add_argument("--threads", type=int, default=2)
     ns = parser.parse_args(argv)
     try:
         if ns.command == "train":
@@ -112,21 +163,44 @@ def main(argv: list[str] | None = None) -> int:
                                   batteries=cfg.batteries, mission_steps=cfg.mission_steps, seed=cfg.seed)
             print("wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)
         elif ns.command == "evaluate":
-            if ns.model:
-                net = OnnxPolicy(ns.model)
-                p = net.props
-                training = json.loads(p["training"])
-                map_dir = ns.map_dir or net.repo_map_dir()
-                agents, view, steps = int(p["agents"]), p["input_layout"], int(p["max_idleness"])
-                batteries = training.get("batteries", False) if ns.batteries is None else ns.batteries
-            else:
-                cfg, net, _ = _load_run(ns.run_dir)
-                map_dir, agents, view, steps = cfg.map_dir, cfg.agents, cfg.view, cfg.mission_steps
-                batteries = cfg.batteries if ns.batteries is None else ns.batteries
+            net, map_dir, agents, view, steps, batteries = _policy(ns)
             row = evaluate(net, map_dir, agents, ns.episodes, ns.seed, batteries=batteries, view=view,
                            mission_steps=steps)
             row.update(batteries=batteries, agents=agents)
             print(json.dumps(row))
+        elif ns.command == "agreement":
+            ns.batteries = None
+            net, map_dir, agents, view, steps, batteries = _policy(ns)
+            if batteries:
+                raise ValueError("agreement: a battery-aware net; expected one trained without batteries "
+                                 "(the teacher plans without them)")
+            torch.set_num_threads(ns.threads)
+            data, far = collect(net, map_dir, agents, ns.episodes, ns.seed, ns.iterations, ns.threads,
+                                longer=ns.longer, view=view, mission_steps=steps)
+            print(json.dumps({"agents": agents, "episodes": ns.episodes, "seed": ns.seed,
+                              "iterations": ns.iterations, "longer": ns.longer, **report(data, far)}))
+        elif ns.command == "imitate":
+            cfg, net, _ = _load_run(ns.run_dir)
+            if cfg.batteries or cfg.view != "shared":
+                raise ValueError(f"{ns.run_dir}: batteries {cfg.batteries}, view {cfg.view!r}; expected a run "
+                                 f"without batteries on the shared view")
+            torch.set_num_threads(ns.threads)
+            play = dict(threads=ns.threads, mission_steps=cfg.mission_steps)
+            train_set, _ = collect(net, cfg.map_dir, cfg.agents, ns.episodes, ns.seed, ns.iterations,
+                                   epsilon=ns.epsilon, **play)
+            held_out, _ = collect(net, cfg.map_dir, cfg.agents, ns.held_out_episodes, ns.held_out_seed,
+                                  ns.iterations, **play)
+            print(json.dumps({"states": len(train_set.obs), "held_out_states": len(held_out.obs),
+                              "playing_net": report(held_out, None)}), flush=True)
+            fitted = fit(trunk(cfg, ns.filters, ns.conv_layers, ns.dilations), train_set, held_out, ns.epochs,
+                         ns.lr, log=lambda row: print(json.dumps(row), flush=True),
+                         start_from=net if ns.from_playing else None)
+            print(json.dumps({"parameters": sum(p.numel() for p in fitted.parameters()),
+                              "fitted_r_mean": evaluate(fitted, cfg.map_dir, cfg.agents, ns.eval_episodes,
+                                                        ns.eval_seed, mission_steps=cfg.mission_steps)["r_mean"],
+                              "playing_r_mean": evaluate(net, cfg.map_dir, cfg.agents, ns.eval_episodes,
+                                                         ns.eval_seed, mission_steps=cfg.mission_steps)["r_mean"],
+                              "eval_episodes": ns.eval_episodes, "eval_seed": ns.eval_seed}))
         elif ns.command == "curves":
             curves = [Curve.read(run) for run in ns.runs]
             for row in summarise(curves):

@@ -1,0 +1,157 @@
+"""How closely a network follows the fleet planner that teaches it: the
+states the network visits, labelled by the planner offered the network's
+own joint move (the boat's decision, ``firmware_sim evaluate --policy NET
+--planner I``), the share of moves the two agree on, and a fresh network
+fitted to those labels by cross-entropy (behaviour cloning), to see what a
+trunk of a given size can learn from them."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from . import _env
+from .train import ACTIONS, TrainConfig, make_net, random_legal
+
+
+@dataclass
+class Labelled:
+    """States and what was done in them: ``obs`` [S, 3, H, W]; ``moves``
+    [S, N] the network's moves through the conflict rule (``ACTIONS``:
+    stay); ``labels`` [S, N] the teacher's (-1: stay, which the network
+    cannot say); ``values`` [S, N, 8] what each move is worth to the
+    teacher's plan as the boat's first move (NaN: unknown)."""
+
+    obs: np.ndarray
+    moves: np.ndarray
+    labels: np.ndarray
+    values: np.ndarray
+
+
+def agreement(moves: np.ndarray, labels: np.ndarray) -> float:
+    """The share of labelled (state, boat) pairs (``labels`` ≥ 0) whose move
+    is the label; NaN when none is labelled."""
+    has = labels >= 0
+    return float((moves == labels)[has].mean()) if has.any() else float("nan")
+
+
+def collect(net: torch.nn.Module, map_dir: str, agents: int, episodes: int, seed: int, iterations: int,
+            threads: int = 1, epsilon: float = 0.0, longer: int = 0, view: str = "shared", mission_steps: int = 30):
+    """Plays ``episodes`` episodes of ``firmware_sim evaluate --seed
+    seed`` with ``net`` (its Q-values through the conflict rule; with
+    ``epsilon``, that share of the boats' moves replaced by a random legal
+    one, drawn from ``seed``, after labelling) and labels every state with
+    the planner at ``iterations`` offered the net's move. With ``longer``,
+    also the planner at that many iterations, offered the same move
+    (``None`` otherwise). Returns (Labelled, the longer teacher's labels)."""
+    if iterations < 1 or longer < 0 or not 0.0 <= epsilon <= 1.0:
+        raise ValueError(f"iterations {iterations}, longer {longer}, epsilon {epsilon}: expected iterations ≥ 1, "
+                         f"longer ≥ 0, epsilon in [0, 1]")
+    rng = np.random.default_rng(seed)
+    env = _env.BatchEnv(map_dir, agents, episodes, seed, view=view, mission_steps=mission_steps)
+    obs, done = env.observe(), []
+    rows: list[tuple] = []
+    with torch.no_grad():
+        while not done:
+            q = net(torch.from_numpy(obs)).numpy()
+            moves = env.decide(np.ascontiguousarray(q, dtype=np.float32))
+            labels, values = env.plan_fleet(iterations, threads, values=True, first=moves)
+            far = env.plan_fleet(longer, threads, first=moves) if longer else None
+            rows.append((obs.copy(), moves.copy(), labels, values, far))
+            explore = rng.random(moves.shape) < epsilon
+            acted = np.where(explore, random_legal(rng, env.legal_moves()), moves)
+            # Where the conflict rule stays, the raw argmax, as in training.
+            acted = np.where(acted == ACTIONS, q.argmax(axis=2), acted).astype(np.int64)
+            obs, _, _, done = env.step(acted)
+
+    def stack(k):
+        return np.concatenate([r[k] for r in rows])
+
+    def label(x):
+        return np.where(x == ACTIONS, -1, x).astype(np.int64)
+
+    data = Labelled(stack(0), stack(1).astype(np.int64), label(stack(2)), stack(3).astype(np.float32))
+    return data, (label(stack(4)) if longer else None)
+
+
+def report(data: Labelled, far: np.ndarray | None) -> dict:
+    """The agreement of the net with its teacher, of the teacher with the
+    longer teacher (when asked), and what the net's other moves cost in
+    the teacher's values: the gap V(label) − V(move) where both are known."""
+    moves, labels = data.moves, data.labels
+    has = labels >= 0
+    differ = has & (moves != labels) & (moves < ACTIONS)
+    k, i = np.nonzero(differ)
+    gaps = data.values[k, i, labels[k, i]] - data.values[k, i, moves[k, i]]
+    gaps = gaps[~np.isnan(gaps)]
+    row = {
+        "states": int(len(moves)),
+        "labelled": int(has.sum()),
+        "net_vs_teacher": agreement(moves, labels),
+        "gap_median": float(np.median(gaps)) if len(gaps) else float("nan"),
+        "gap_mean": float(gaps.mean()) if len(gaps) else float("nan"),
+        "gap_over_0.5": float((gaps > 0.5).mean()) if len(gaps) else float("nan"),
+    }
+    if far is not None:
+        both = has & (far >= 0)
+        row["teacher_vs_longer"] = agreement(np.where(both, labels, -1), np.where(both, far, -1))
+        row["net_vs_longer"] = agreement(moves, far)
+    return row
+
+
+def greedy_agreement(net: torch.nn.Module, data: Labelled, batch: int = 1024) -> float:
+    """The agreement of ``net``'s raw argmax with the labels of ``data``."""
+    with torch.no_grad():
+        q = torch.cat([net(torch.from_numpy(data.obs[i:i + batch])) for i in range(0, len(data.obs), batch)])
+    return agreement(q.argmax(dim=2).numpy(), data.labels)
+
+
+def fit(cfg: TrainConfig, train: Labelled, held_out: Labelled, epochs: int, lr: float = 1e-3,
+        batch: int = 128, seed: int = 0, log=print, start_from: torch.nn.Module | None = None) -> torch.nn.Module:
+    """A fresh net of ``cfg``'s trunk (or a copy of ``start_from``) fitted
+    to ``train``'s labels by cross-entropy over its Q-values (``epochs``
+    passes, step size ``lr`` on a cosine schedule to 0, Adam), seeded by
+    ``seed``; logs the agreement of its raw argmax with the labels of
+    ``train`` and ``held_out`` as a dict, before the first epoch (epoch 0)
+    and after each."""
+    if epochs < 1 or lr <= 0 or batch < 1:
+        raise ValueError(f"epochs {epochs}, lr {lr}, batch {batch}: expected ≥ 1, > 0, ≥ 1")
+    torch.manual_seed(seed)
+    gen = torch.Generator().manual_seed(seed)
+    net = make_net(cfg, train.obs.shape[1:]) if start_from is None else copy.deepcopy(start_from)
+    net.train()
+    opt = torch.optim.Adam(net.parameters(), lr=lr)
+    obs, labels = torch.from_numpy(train.obs), torch.from_numpy(train.labels)
+    start = time.monotonic()
+
+    def measure(epoch):
+        log({"epoch": epoch, "train": greedy_agreement(net, train), "held_out": greedy_agreement(net, held_out),
+             "wall_s": round(time.monotonic() - start, 1)})
+
+    measure(0)
+    for epoch in range(epochs):
+        for group in opt.param_groups:
+            group["lr"] = lr * 0.5 * (1.0 + np.cos(np.pi * epoch / epochs))
+        order = torch.randperm(len(obs), generator=gen)
+        for i in range(0, len(obs), batch):
+            idx = order[i:i + batch]
+            has = labels[idx] >= 0
+            if not bool(has.any()):
+                continue
+            loss = F.cross_entropy(net(obs[idx])[has], labels[idx][has])
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+        measure(epoch + 1)
+    return net
+
+
+def trunk(cfg: TrainConfig, filters: int, conv_layers: int, dilations: str) -> TrainConfig:
+    """``cfg`` with the field trunk of that size (what ``fit`` builds)."""
+    return dataclasses.replace(cfg, trunk="field", filters=filters, conv_layers=conv_layers, dilations=dilations)

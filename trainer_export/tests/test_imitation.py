@@ -1,0 +1,136 @@
+"""How closely a network follows its planner teacher: the agreement and its
+value gaps worked by hand, the labelled states checked against the binding
+played step by step, the fit against a target it can learn, and the two
+report commands end to end."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from trainer_export import _env
+from trainer_export.cli import main
+from trainer_export.imitation import Labelled, agreement, collect, fit, greedy_agreement, report, trunk
+from trainer_export.train import TrainConfig, make_net, train
+
+REPO = Path(__file__).resolve().parents[2]
+MAP = str(REPO / "maps" / "ypacarai_14x10")
+
+
+def small_cfg(tmp_path: Path, **over) -> TrainConfig:
+    cfg = dict(map_dir=MAP, agents=2, episodes=3, trunk="field", filters=4, conv_layers=2, memory=500,
+               eval_every=100, eval_episodes=4, target_sync_episodes=4, threads=1, progress=False,
+               run_dir=str(tmp_path / "run"))
+    cfg.update(over)
+    return TrainConfig(**cfg)
+
+
+def test_agreement_counts_labelled_pairs_only():
+    moves = np.array([[1, 2], [3, 8], [0, 6]])
+    labels = np.array([[1, -1], [0, 8], [0, 5]])
+    # Labelled: (0,0) agree, (1,0) no, (1,1) agree (both stay), (2,0) agree, (2,1) no.
+    assert agreement(moves, labels) == pytest.approx(3 / 5)
+    assert np.isnan(agreement(moves, np.full((3, 2), -1)))
+
+
+def test_report_gaps_worked_by_hand():
+    values = np.full((2, 2, 8), np.nan, np.float32)
+    values[0, 1, 4], values[0, 1, 5] = 3.0, 2.4  # boat 1 took 5, worth 0.6 less than the label 4
+    values[1, 0, 1], values[1, 0, 7] = 1.0, 0.9  # boat 0 took 7, worth 0.1 less than the label 1
+    data = Labelled(np.zeros((2, 3, 2, 2), np.float32), np.array([[2, 5], [7, 3]]), np.array([[2, 4], [1, 3]]),
+                    values)
+    row = report(data, np.array([[2, 4], [1, -1]]))
+    assert row["states"] == 2 and row["labelled"] == 4
+    assert row["net_vs_teacher"] == pytest.approx(0.5)
+    assert row["gap_median"] == pytest.approx(0.35, abs=1e-6)
+    assert row["gap_mean"] == pytest.approx(0.35, abs=1e-6)
+    assert row["gap_over_0.5"] == pytest.approx(0.5)
+    # The longer teacher labels three of the pairs, all as the teacher did.
+    assert row["teacher_vs_longer"] == 1.0
+    assert row["net_vs_longer"] == pytest.approx(1 / 3)
+
+
+def test_collect_is_the_boats_decision_and_its_teacher_step_by_step(tmp_path):
+    cfg = small_cfg(tmp_path)
+    torch.manual_seed(3)
+    net = make_net(cfg, (3, *[_env.map_info(MAP)[k] for k in ("rows", "cols")]))
+    data, far = collect(net, MAP, 2, 3, 7, 30, longer=30)
+    steps = 30
+    assert data.obs.shape[0] == 3 * steps and data.moves.shape == (3 * steps, 2)
+    # The same episodes again, played here: each state's moves are the
+    # net's through the conflict rule, and its labels the planner's
+    # offered them.
+    env = _env.BatchEnv(MAP, 2, 3, 7)
+    obs = env.observe()
+    for t in range(steps):
+        rows = slice(3 * t, 3 * t + 3)
+        np.testing.assert_array_equal(data.obs[rows], obs)
+        with torch.no_grad():
+            q = net(torch.from_numpy(obs)).numpy()
+        moves = env.decide(np.ascontiguousarray(q, dtype=np.float32))
+        np.testing.assert_array_equal(data.moves[rows], moves)
+        labels = env.plan_fleet(30, 1, first=moves)
+        np.testing.assert_array_equal(data.labels[rows], np.where(labels == 8, -1, labels))
+        obs, _, _, _ = env.step(np.where(moves == 8, q.argmax(axis=2), moves).astype(np.int64))
+    # The planner is deterministic: the same budget, offered the same
+    # move, plans the same.
+    assert report(data, far)["teacher_vs_longer"] == 1.0
+    with pytest.raises(ValueError, match="epsilon 1.5"):
+        collect(net, MAP, 2, 1, 7, 30, epsilon=1.5)
+
+
+def test_fit_learns_a_target_it_can_represent(tmp_path):
+    # Real states (the field trunk reads each boat's head at its painted
+    # cell), each boat's label a constant of its own (boat 0: move 3,
+    # boat 1: move 5): the fit must reach all of it, on states it has not
+    # seen too.
+    cfg = small_cfg(tmp_path)
+    torch.manual_seed(0)
+    player = make_net(cfg, (3, _env.map_info(MAP)["rows"], _env.map_info(MAP)["cols"]))
+
+    def states(episodes, seed):
+        data, _ = collect(player, MAP, 2, episodes, seed, 5, epsilon=0.5)
+        return dataclasses.replace(data, labels=np.tile([3, 5], (len(data.obs), 1)))
+
+    logged = []
+    net = fit(trunk(cfg, 4, 2, ""), states(4, 1), states(2, 2), epochs=4, lr=1e-2, batch=16, log=logged.append)
+    assert [row["epoch"] for row in logged] == [0, 1, 2, 3, 4]
+    assert logged[-1]["held_out"] == 1.0 and greedy_agreement(net, states(1, 3)) == 1.0
+    # Started from the playing net, a copy of it is fitted; the player is
+    # left as it was.
+    before = [p.detach().clone() for p in player.parameters()]
+    tuned = fit(cfg, states(4, 1), states(2, 2), epochs=4, lr=1e-2, batch=16, log=lambda _: None,
+                start_from=player)
+    assert greedy_agreement(tuned, states(1, 3)) == 1.0
+    assert all(torch.equal(a, b) for a, b in zip(before, player.parameters()))
+    with pytest.raises(ValueError, match="epochs 0"):
+        fit(cfg, states(1, 1), states(1, 2), epochs=0)
+
+
+def test_agreement_and_imitate_commands(tmp_path, capsys):
+    cfg = small_cfg(tmp_path)
+    train(cfg)
+    capsys.readouterr()
+    assert main(["agreement", "--run-dir", cfg.run_dir, "--episodes", "2", "--iterations", "20", "--longer", "20",
+                 "--threads", "1"]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert row["agents"] == 2 and row["states"] == 60 and row["teacher_vs_longer"] == 1.0
+    assert 0.0 <= row["net_vs_teacher"] <= 1.0
+    assert main(["imitate", "--run-dir", cfg.run_dir, "--episodes", "2", "--held-out-episodes", "1",
+                 "--iterations", "20", "--filters", "4", "--conv-layers", "2", "--dilations", "", "--epochs", "2",
+                 "--eval-episodes", "2", "--threads", "1"]) == 0
+    lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    assert lines[0]["states"] == 60 and lines[0]["held_out_states"] == 30
+    assert [x["epoch"] for x in lines[1:4]] == [0, 1, 2]
+    assert lines[4]["eval_episodes"] == 2 and "fitted_r_mean" in lines[4]
+    # A battery-aware run is refused with one line (its teacher plans
+    # without batteries).
+    batteries = dataclasses.replace(cfg, batteries=True, run_dir=str(tmp_path / "batteries"))
+    train(batteries)
+    assert main(["agreement", "--run-dir", batteries.run_dir, "--episodes", "1"]) == 2
+    assert "battery-aware" in capsys.readouterr().err
