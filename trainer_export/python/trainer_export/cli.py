@@ -6,7 +6,7 @@ the ONNX model and its golden vectors when done. ``export`` re-exports the
 best network of a finished run. ``evaluate`` prints a run's Table-3 row.
 ``curves`` measures the training speed of finished runs. ``agreement``
 measures how often a network's moves are its planner teacher's;
-``imitate`` fits a fresh network to that teacher's labels.
+``imitate`` fits a network to that teacher's labels.
 """
 
 from __future__ import annotations
@@ -172,8 +172,8 @@ def main(argv: list[str] | None = None) -> int:
             ns.batteries = None
             net, map_dir, agents, view, steps, batteries = _policy(ns)
             if batteries:
-                raise ValueError("agreement: a battery-aware net; expected one trained without batteries "
-                                 "(the teacher plans without them)")
+                raise ValueError(f"{ns.model or ns.run_dir}: a battery-aware network; expected one trained "
+                                 f"without batteries (the teacher plans without them)")
             torch.set_num_threads(ns.threads)
             data, far = collect(net, map_dir, agents, ns.episodes, ns.seed, ns.iterations, ns.threads,
                                 longer=ns.longer, view=view, mission_steps=steps)
