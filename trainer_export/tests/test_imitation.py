@@ -5,6 +5,7 @@ report commands end to end."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 from pathlib import Path
@@ -15,7 +16,8 @@ import torch
 
 from trainer_export import _env
 from trainer_export.cli import main
-from trainer_export.imitation import Labelled, agreement, collect, fit, greedy_agreement, report, trunk
+from trainer_export.imitation import (Labelled, agreement, collect, fit, fresh_net, greedy_agreement, report,
+                                     with_step_plane)
 from trainer_export.train import TrainConfig, make_net, train
 
 REPO = Path(__file__).resolve().parents[2]
@@ -43,7 +45,7 @@ def test_report_gaps_worked_by_hand():
     values[0, 1, 4], values[0, 1, 5] = 3.0, 2.4  # boat 1 took 5, worth 0.6 less than the label 4
     values[1, 0, 1], values[1, 0, 7] = 1.0, 0.9  # boat 0 took 7, worth 0.1 less than the label 1
     data = Labelled(np.zeros((2, 3, 2, 2), np.float32), np.array([[2, 5], [7, 3]]), np.array([[2, 4], [1, 3]]),
-                    values)
+                    values, np.array([0, 1]))
     row = report(data, np.array([[2, 4], [1, -1]]))
     assert row["states"] == 2 and row["labelled"] == 4
     assert row["net_vs_teacher"] == pytest.approx(0.5)
@@ -62,6 +64,7 @@ def test_collect_is_the_boats_decision_and_its_teacher_step_by_step(tmp_path):
     data, far = collect(net, MAP, 2, 3, 7, 30, longer=30)
     steps = 30
     assert data.obs.shape[0] == 3 * steps and data.moves.shape == (3 * steps, 2)
+    np.testing.assert_array_equal(data.steps, np.repeat(np.arange(steps), 3))
     # The same episodes again, played here: each state's moves are the
     # net's through the conflict rule, and its labels the planner's
     # offered them.
@@ -98,18 +101,44 @@ def test_fit_learns_a_target_it_can_represent(tmp_path):
         return dataclasses.replace(data, labels=np.tile([3, 5], (len(data.obs), 1)))
 
     logged = []
-    net = fit(trunk(cfg, 4, 2, ""), states(4, 1), states(2, 2), epochs=4, lr=1e-2, batch=16, log=logged.append)
+    net = fit(fresh_net(cfg, 4, 2, ""), states(4, 1), states(2, 2), epochs=4, lr=1e-2, batch=16,
+              log=logged.append)
     assert [row["epoch"] for row in logged] == [0, 1, 2, 3, 4]
     assert logged[-1]["held_out"] == 1.0 and greedy_agreement(net, states(1, 3)) == 1.0
-    # Started from the playing net, a copy of it is fitted; the player is
-    # left as it was.
+    # A copy of the playing net fitted; the player is left as it was.
     before = [p.detach().clone() for p in player.parameters()]
-    tuned = fit(cfg, states(4, 1), states(2, 2), epochs=4, lr=1e-2, batch=16, log=lambda _: None,
-                start_from=player)
+    tuned = fit(copy.deepcopy(player), states(4, 1), states(2, 2), epochs=4, lr=1e-2, batch=16, log=lambda _: None)
     assert greedy_agreement(tuned, states(1, 3)) == 1.0
     assert all(torch.equal(a, b) for a, b in zip(before, player.parameters()))
     with pytest.raises(ValueError, match="epochs 0"):
-        fit(cfg, states(1, 1), states(1, 2), epochs=0)
+        fit(net, states(1, 1), states(1, 2), epochs=0)
+
+
+def test_the_step_plane_carries_the_mission_step(tmp_path):
+    obs = np.zeros((2, 3, 2, 2), np.float32)
+    planes = with_step_plane(obs, np.array([3, 15]), 30)
+    assert planes.shape == (2, 4, 2, 2)
+    np.testing.assert_array_equal(planes[:, :3], obs)
+    np.testing.assert_allclose(planes[:, 3], [np.full((2, 2), 0.1), np.full((2, 2), 0.5)])
+    # Labels that change with the step alone (move 3 in the mission's
+    # first ten steps, move 5 in its last ten, none between): the
+    # step-plane net fits them all, on episodes it has not seen too.
+    cfg = small_cfg(tmp_path)
+    torch.manual_seed(0)
+    player = make_net(cfg, (3, _env.map_info(MAP)["rows"], _env.map_info(MAP)["cols"]))
+
+    def states(episodes, seed):
+        data, _ = collect(player, MAP, 2, episodes, seed, 5, epsilon=0.5)
+        labels = np.select([data.steps[:, None] < 10, data.steps[:, None] >= 20], [3, 5], -1).repeat(2, axis=1)
+        return dataclasses.replace(data, obs=with_step_plane(data.obs, data.steps, 30), labels=labels)
+
+    net = fit(fresh_net(cfg, 8, 2, "", step_plane=True), states(4, 1), states(2, 2), epochs=10, lr=1e-2, batch=16,
+              log=lambda _: None)
+    assert greedy_agreement(net, states(2, 3)) == 1.0
+    # The same net without the plane cannot tell the steps apart.
+    plain = [dataclasses.replace(d, obs=d.obs[:, :3]) for d in (states(4, 1), states(2, 2), states(2, 3))]
+    net = fit(fresh_net(cfg, 8, 2, ""), plain[0], plain[1], epochs=10, lr=1e-2, batch=16, log=lambda _: None)
+    assert greedy_agreement(net, plain[2]) < 0.9
 
 
 def test_agreement_and_imitate_commands(tmp_path, capsys):
@@ -128,6 +157,14 @@ def test_agreement_and_imitate_commands(tmp_path, capsys):
     assert lines[0]["states"] == 60 and lines[0]["held_out_states"] == 30
     assert [x["epoch"] for x in lines[1:4]] == [0, 1, 2]
     assert lines[4]["eval_episodes"] == 2 and "fitted_r_mean" in lines[4]
+    # The step-plane net is played with its plane, and cannot be the
+    # playing net.
+    assert main(["imitate", "--run-dir", cfg.run_dir, "--episodes", "1", "--held-out-episodes", "1",
+                 "--iterations", "20", "--filters", "4", "--conv-layers", "2", "--dilations", "", "--epochs", "1",
+                 "--eval-episodes", "2", "--threads", "1", "--step-plane"]) == 0
+    assert "fitted_r_mean" in capsys.readouterr().out.splitlines()[-1]
+    assert main(["imitate", "--run-dir", cfg.run_dir, "--from-playing", "--step-plane"]) == 2
+    assert "--step-plane" in capsys.readouterr().err
     # A battery-aware run is refused with one line (its teacher plans
     # without batteries).
     batteries = dataclasses.replace(cfg, batteries=True, run_dir=str(tmp_path / "batteries"))

@@ -12,18 +12,20 @@ measures how often a network's moves are its planner teacher's;
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import json
 import re
 import sys
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from .curves import Curve, plot, summarise
 from .evaluate import OnnxPolicy, evaluate
 from .export import export_policy
-from .imitation import collect, fit, report, trunk
+from .imitation import collect, fit, fresh_net, report, with_step_plane
 from .train import TrainConfig, make_net, train
 from . import _env
 
@@ -138,6 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     im.add_argument("--iterations", type=int, default=1000, help="the teacher's budget")
     im.add_argument("--from-playing", action="store_true",
                     help="fit the playing network itself (a copy), not a fresh one of the trunk below")
+    im.add_argument("--step-plane", action="store_true",
+                    help="feed the fresh network the mission step as a fourth plane (a diagnostic net, never exported)")
     im.add_argument("--filters", type=int, default=16)
     im.add_argument("--conv-layers", type=int, default=5)
     im.add_argument("--dilations", default="1,2,4,2,1")
@@ -184,6 +188,9 @@ def main(argv: list[str] | None = None) -> int:
             if cfg.batteries or cfg.view != "shared":
                 raise ValueError(f"{ns.run_dir}: batteries {cfg.batteries}, view {cfg.view!r}; expected a run "
                                  f"without batteries on the shared view")
+            if ns.from_playing and ns.step_plane:
+                raise ValueError("imitate: --from-playing and --step-plane: expected one (the playing net has no "
+                                 "step plane)")
             torch.set_num_threads(ns.threads)
             play = dict(threads=ns.threads, mission_steps=cfg.mission_steps)
             train_set, _ = collect(net, cfg.map_dir, cfg.agents, ns.episodes, ns.seed, ns.iterations,
@@ -192,14 +199,23 @@ def main(argv: list[str] | None = None) -> int:
                                   ns.iterations, **play)
             print(json.dumps({"states": len(train_set.obs), "held_out_states": len(held_out.obs),
                               "playing_net": report(held_out, None)}), flush=True)
-            fitted = fit(trunk(cfg, ns.filters, ns.conv_layers, ns.dilations), train_set, held_out, ns.epochs,
-                         ns.lr, log=lambda row: print(json.dumps(row), flush=True),
-                         start_from=net if ns.from_playing else None)
+            planes = None
+            if ns.step_plane:
+                def planes(obs, t):
+                    return with_step_plane(obs, np.full(len(obs), t), cfg.mission_steps)
+
+                for data in (train_set, held_out):
+                    data.obs = with_step_plane(data.obs, data.steps, cfg.mission_steps)
+            start = copy.deepcopy(net) if ns.from_playing else fresh_net(cfg, ns.filters, ns.conv_layers,
+                                                                         ns.dilations, ns.step_plane)
+            fitted = fit(start, train_set, held_out, ns.epochs, ns.lr,
+                         log=lambda row: print(json.dumps(row), flush=True))
+            steps = cfg.mission_steps
             print(json.dumps({"parameters": sum(p.numel() for p in fitted.parameters()),
                               "fitted_r_mean": evaluate(fitted, cfg.map_dir, cfg.agents, ns.eval_episodes,
-                                                        ns.eval_seed, mission_steps=cfg.mission_steps)["r_mean"],
+                                                        ns.eval_seed, mission_steps=steps, planes=planes)["r_mean"],
                               "playing_r_mean": evaluate(net, cfg.map_dir, cfg.agents, ns.eval_episodes,
-                                                         ns.eval_seed, mission_steps=cfg.mission_steps)["r_mean"],
+                                                         ns.eval_seed, mission_steps=steps)["r_mean"],
                               "eval_episodes": ns.eval_episodes, "eval_seed": ns.eval_seed}))
         elif ns.command == "curves":
             curves = [Curve.read(run) for run in ns.runs]

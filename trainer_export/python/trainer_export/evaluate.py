@@ -33,23 +33,26 @@ class OnnxPolicy(torch.nn.Module):
 
 def evaluate(net: torch.nn.Module, map_dir: str, agents: int, episodes: int = 100, seed: int = 0,
              batteries: bool = False, view: str = "shared", mission_steps: int = 30,
-             decode: str = "deconflict") -> dict:
+             decode: str = "deconflict", planes=None) -> dict:
     """The Table-3 row of ``net`` over ``episodes`` episodes.
 
     ``decode="deconflict"`` (default) turns Q-values into moves as the boats
     do (the environment's one conflict rule: in id order, each boat's best
     legal move that cannot collide with what is already decided, else stay);
     ``decode="argmax"`` takes each head's raw argmax, as the paper's
-    evaluation did."""
+    evaluation did. ``planes(obs, t)``, when given, is what the net is fed
+    at mission step t instead of the image ``obs``."""
     if decode not in ("deconflict", "argmax"):
         raise ValueError(f"decode {decode!r}: expected 'deconflict' or 'argmax'")
     env = _env.BatchEnv(map_dir, agents, episodes, seed, batteries=batteries, view=view, mission_steps=mission_steps)
     obs = env.observe()
     done = []
+    t = 0
     net.eval()
     with torch.no_grad():
         while not done:
-            q = net(torch.from_numpy(obs))
+            q = net(torch.from_numpy(obs if planes is None else planes(obs, t)))
+            t += 1
             if decode == "argmax":
                 actions = q.argmax(dim=2).numpy().astype(np.int64)
             else:

@@ -3,11 +3,11 @@ states the network visits, labelled by the planner offered the network's
 own joint move (the boat's decision, ``firmware_sim evaluate --policy NET
 --planner I``), the share of moves the two agree on, and a fresh network
 fitted to those labels by cross-entropy (behaviour cloning), to see what a
-trunk of a given size can learn from them."""
+trunk of a given size can learn from them, with the image alone or with
+the mission step as one more plane."""
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import time
 from dataclasses import dataclass
@@ -17,7 +17,8 @@ import torch
 import torch.nn.functional as F
 
 from . import _env
-from .train import ACTIONS, TrainConfig, make_net, random_legal
+from .nets import FieldQNet
+from .train import ACTIONS, TrainConfig, _dilations, make_net, random_legal
 
 
 @dataclass
@@ -26,12 +27,32 @@ class Labelled:
     [S, N] the network's moves through the conflict rule (``ACTIONS``:
     stay); ``labels`` [S, N] the teacher's (-1: stay, which the network
     cannot say); ``values`` [S, N, 8] what each move is worth to the
-    teacher's plan as the boat's first move (NaN: unknown)."""
+    teacher's plan as the boat's first move (NaN: unknown); ``steps`` [S]
+    the mission step of each state."""
 
     obs: np.ndarray
     moves: np.ndarray
     labels: np.ndarray
     values: np.ndarray
+    steps: np.ndarray
+
+
+class StepPlaneFieldQNet(FieldQNet):
+    """A diagnostic, never exported: :class:`FieldQNet` whose trunk is also
+    fed a fourth plane, the mission step as a share of the mission's
+    length, everywhere; each boat's head is read from the image's three
+    planes as before. It asks whether the step, which the image does not
+    show, is what a network needs to follow its teacher."""
+
+    def forward(self, state: torch.Tensor) -> torch.Tensor:
+        return self._read(self.field(state), state[:, :3])
+
+
+def with_step_plane(obs: np.ndarray, steps: np.ndarray, mission_steps: int) -> np.ndarray:
+    """``obs`` [S, 3, H, W] with a fourth plane, ``steps / mission_steps``."""
+    plane = np.broadcast_to((np.asarray(steps, np.float32) / mission_steps)[:, None, None, None],
+                            (len(obs), 1, *obs.shape[2:]))
+    return np.concatenate([obs, plane], axis=1)
 
 
 def agreement(moves: np.ndarray, labels: np.ndarray) -> float:
@@ -57,18 +78,20 @@ def collect(net: torch.nn.Module, map_dir: str, agents: int, episodes: int, seed
     env = _env.BatchEnv(map_dir, agents, episodes, seed, view=view, mission_steps=mission_steps)
     obs, done = env.observe(), []
     rows: list[tuple] = []
+    t = 0
     with torch.no_grad():
         while not done:
             q = net(torch.from_numpy(obs)).numpy()
             moves = env.decide(np.ascontiguousarray(q, dtype=np.float32))
             labels, values = env.plan_fleet(iterations, threads, values=True, first=moves)
             far = env.plan_fleet(longer, threads, first=moves) if longer else None
-            rows.append((obs.copy(), moves.copy(), labels, values, far))
+            rows.append((obs.copy(), moves.copy(), labels, values, far, np.full(len(obs), t, np.int64)))
             explore = rng.random(moves.shape) < epsilon
             acted = np.where(explore, random_legal(rng, env.legal_moves()), moves)
             # Where the conflict rule stays, the raw argmax, as in training.
             acted = np.where(acted == ACTIONS, q.argmax(axis=2), acted).astype(np.int64)
             obs, _, _, done = env.step(acted)
+            t += 1
 
     def stack(k):
         return np.concatenate([r[k] for r in rows])
@@ -76,7 +99,7 @@ def collect(net: torch.nn.Module, map_dir: str, agents: int, episodes: int, seed
     def label(x):
         return np.where(x == ACTIONS, -1, x).astype(np.int64)
 
-    data = Labelled(stack(0), stack(1).astype(np.int64), label(stack(2)), stack(3).astype(np.float32))
+    data = Labelled(stack(0), stack(1).astype(np.int64), label(stack(2)), stack(3).astype(np.float32), stack(5))
     return data, (label(stack(4)) if longer else None)
 
 
@@ -112,19 +135,16 @@ def greedy_agreement(net: torch.nn.Module, data: Labelled, batch: int = 1024) ->
     return agreement(q.argmax(dim=2).numpy(), data.labels)
 
 
-def fit(cfg: TrainConfig, train: Labelled, held_out: Labelled, epochs: int, lr: float = 1e-3,
-        batch: int = 128, seed: int = 0, log=print, start_from: torch.nn.Module | None = None) -> torch.nn.Module:
-    """A fresh net of ``cfg``'s trunk (or a copy of ``start_from``) fitted
-    to ``train``'s labels by cross-entropy over its Q-values (``epochs``
-    passes, step size ``lr`` on a cosine schedule to 0, Adam), seeded by
-    ``seed``; logs the agreement of its raw argmax with the labels of
-    ``train`` and ``held_out`` as a dict, before the first epoch (epoch 0)
-    and after each."""
+def fit(net: torch.nn.Module, train: Labelled, held_out: Labelled, epochs: int, lr: float = 1e-3,
+        batch: int = 128, seed: int = 0, log=print) -> torch.nn.Module:
+    """``net`` fitted in place to ``train``'s labels by cross-entropy over
+    its Q-values (``epochs`` passes, step size ``lr`` on a cosine schedule
+    to 0, Adam, batches drawn from ``seed``); logs the agreement of its raw
+    argmax with the labels of ``train`` and ``held_out`` as a dict, before
+    the first epoch (epoch 0) and after each. Returns ``net``."""
     if epochs < 1 or lr <= 0 or batch < 1:
         raise ValueError(f"epochs {epochs}, lr {lr}, batch {batch}: expected ≥ 1, > 0, ≥ 1")
-    torch.manual_seed(seed)
     gen = torch.Generator().manual_seed(seed)
-    net = make_net(cfg, train.obs.shape[1:]) if start_from is None else copy.deepcopy(start_from)
     net.train()
     opt = torch.optim.Adam(net.parameters(), lr=lr)
     obs, labels = torch.from_numpy(train.obs), torch.from_numpy(train.labels)
@@ -152,6 +172,15 @@ def fit(cfg: TrainConfig, train: Labelled, held_out: Labelled, epochs: int, lr: 
     return net
 
 
-def trunk(cfg: TrainConfig, filters: int, conv_layers: int, dilations: str) -> TrainConfig:
-    """``cfg`` with the field trunk of that size (what ``fit`` builds)."""
-    return dataclasses.replace(cfg, trunk="field", filters=filters, conv_layers=conv_layers, dilations=dilations)
+def fresh_net(cfg: TrainConfig, filters: int, conv_layers: int, dilations: str, step_plane: bool = False,
+              seed: int = 0) -> torch.nn.Module:
+    """A new field-trunk net for ``cfg``'s map and fleet, of that size,
+    its weights drawn from ``seed``; with ``step_plane``, a
+    :class:`StepPlaneFieldQNet`, fed the images of :func:`with_step_plane`."""
+    torch.manual_seed(seed)
+    info = _env.map_info(cfg.map_dir)
+    if not step_plane:
+        sized = dataclasses.replace(cfg, trunk="field", filters=filters, conv_layers=conv_layers, dilations=dilations)
+        return make_net(sized, (3, info["rows"], info["cols"]))
+    return StepPlaneFieldQNet(4, info["rows"], info["cols"], cfg.agents, _env.contract()["agent_colours"],
+                              filters=filters, layers=conv_layers, dilations=_dilations(dilations))

@@ -168,7 +168,13 @@ class FieldQNet(nn.Module):
         self.register_buffer("mask_one", torch.ones(agents), persistent=False)
 
     def forward(self, state: torch.Tensor) -> torch.Tensor:
-        maps, pooled = self.field(state)
+        return self._read(self.field(state), state)
+
+    def _read(self, field: tuple[torch.Tensor, torch.Tensor], state: torch.Tensor) -> torch.Tensor:
+        """Each boat's Q-values: the trunk's ``field`` (maps, pooled
+        features) read at the cell painted in the boat's colour in the
+        three-plane image ``state``."""
+        maps, pooled = field
         cells = self.rows * self.cols
         maps = maps.view(-1, self.agents, ACTIONS, cells)
         # 1 exactly on boat i's cell, 0 elsewhere: the nearest other colour
