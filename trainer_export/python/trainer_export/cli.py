@@ -70,18 +70,20 @@ def _load_run(run_dir: str, episode: int | None = None) -> tuple[TrainConfig, to
 
 def _policy(ns: argparse.Namespace):
     """The net of ``--run-dir`` or ``--model`` and how it is played: (net,
-    map folder, agents, view, mission steps, batteries)."""
+    map folder, agents, view, mission steps, batteries: ``--batteries`` if
+    the command has it and it is given, else as trained)."""
+    given = getattr(ns, "batteries", None)
     if ns.model:
         net = OnnxPolicy(ns.model)
         p = net.props
         training = json.loads(p["training"])
         map_dir = ns.map_dir or net.repo_map_dir()
         agents, view, steps = int(p["agents"]), p["input_layout"], int(p["max_idleness"])
-        batteries = training.get("batteries", False) if ns.batteries is None else ns.batteries
+        batteries = training.get("batteries", False) if given is None else given
     else:
         cfg, net, _ = _load_run(ns.run_dir)
         map_dir, agents, view, steps = cfg.map_dir, cfg.agents, cfg.view, cfg.mission_steps
-        batteries = cfg.batteries if ns.batteries is None else ns.batteries
+        batteries = cfg.batteries if given is None else given
     return net, map_dir, agents, view, steps, batteries
 
 
@@ -173,7 +175,6 @@ def main(argv: list[str] | None = None) -> int:
             row.update(batteries=batteries, agents=agents)
             print(json.dumps(row))
         elif ns.command == "agreement":
-            ns.batteries = None
             net, map_dir, agents, view, steps, batteries = _policy(ns)
             if batteries:
                 raise ValueError(f"{ns.model or ns.run_dir}: a battery-aware network; expected one trained "

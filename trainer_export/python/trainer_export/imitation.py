@@ -123,7 +123,7 @@ def report(data: Labelled, far: np.ndarray | None) -> dict:
     }
     if far is not None:
         both = has & (far >= 0)
-        row["teacher_vs_longer"] = agreement(np.where(both, labels, -1), np.where(both, far, -1))
+        row["teacher_vs_longer"] = agreement(labels, np.where(both, far, -1))
         row["net_vs_longer"] = agreement(moves, far)
     return row
 
