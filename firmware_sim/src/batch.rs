@@ -7,7 +7,9 @@
 //! views of IDQL. An environment that finishes its mission is reset at
 //! once with the next episode seed (`episode_seed(seed, k)`, k counting
 //! episodes in the order they start), and the observation written for it
-//! is the new episode's first one; `dones` tells which.
+//! is the new episode's first one; `dones` tells which. `fields` writes
+//! `[batch, 2, H, W]`: each cell's idleness share and current importance,
+//! the two numbers whose product the image's gray shows (for diagnostics).
 
 use std::sync::Arc;
 
@@ -19,6 +21,9 @@ use protocol::Move;
 use crate::env::{ConfigError, Env, EnvConfig, episode_seed};
 use crate::policy::{PlannerPolicy, RolloutPolicy, SimPolicy};
 use onboard::core::world::step::StepOutcome;
+
+/// Planes of [`BatchEnv::fields`]: idleness and importance.
+pub const FIELD_PLANES: usize = 2;
 
 /// Which observations the batch writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -165,6 +170,38 @@ impl BatchEnv {
         check("observations", stride * self.len(), out.len())?;
         for (env, chunk) in self.envs.iter().zip(out.chunks_mut(stride)) {
             write_views(env, self.view, chunk);
+        }
+        Ok(())
+    }
+
+    /// Values of one environment's field planes ([`BatchEnv::fields`]).
+    pub fn field_stride(&self) -> usize {
+        FIELD_PLANES * self.envs.first().map_or(0, |e| e.map().len())
+    }
+
+    /// Writes every environment's field, the two numbers the image's gray
+    /// holds as one product, apart: `[batch, 2, rows, cols]`, plane 0 the
+    /// idleness as a share of its maximum (W / max W, in [0, 1]) and plane
+    /// 1 the current (depleted) importance, both 0 on land.
+    pub fn fields(&self, out: &mut [f32]) -> Result<(), BatchError> {
+        let stride = self.field_stride();
+        check("fields", stride * self.len(), out.len())?;
+        for (env, chunk) in self.envs.iter().zip(out.chunks_mut(stride.max(1))) {
+            let (map, visits, t) = (env.map(), env.visits(), env.t());
+            let (idleness, importance) = chunk.split_at_mut(map.len());
+            for i in 0..map.len() {
+                let water = map.is_water_index(i);
+                idleness[i] = if water {
+                    visits.idleness_fraction(i, t)
+                } else {
+                    0.0
+                };
+                importance[i] = if water {
+                    visits.importance(map, i)
+                } else {
+                    0.0
+                };
+            }
         }
         Ok(())
     }

@@ -500,6 +500,60 @@ fn batch_decide_applies_the_core_conflict_rule_to_each_env() {
     assert!(batch.decide(&scores[..5], &mut codes).is_err());
 }
 
+/// The batch's field planes hold idleness and importance apart, as the
+/// rules set them: worked by hand for one boat going east twice from
+/// (1,1) on the open map, and on every water cell the image's gray is
+/// 1 − W·I of the two planes.
+#[test]
+fn the_batch_fields_are_idleness_and_importance_apart() {
+    let map = open_map();
+    let mut cfg = EnvConfig::paper(1);
+    cfg.deploy = Deploy::Fixed(vec![Cell::new(1, 1)]);
+    cfg.failure_probability = 0.0;
+    let mut batch = BatchEnv::new(map.clone(), cfg, 1, 3, BatchView::Shared).unwrap();
+    let cells = map.len();
+    assert_eq!(batch.field_stride(), 2 * cells);
+    let mut obs = vec![0.0; batch.observation_stride()];
+    let (mut rewards, mut dones) = (vec![0.0; 1], vec![false; 1]);
+    for _ in 0..2 {
+        batch
+            .step(&[2], &mut rewards, &mut dones, &mut obs)
+            .unwrap();
+    }
+    let mut fields = vec![f32::NAN; 2 * cells];
+    batch.fields(&mut fields).unwrap();
+    let at = |r: u8, c: u8| map.index(Cell::new(r, c)).unwrap();
+    let field = |r: u8, c: u8| (fields[at(r, c)], fields[cells + at(r, c)]);
+    // Each cell the boat sampled (at t = 0, 1, 2) lost a fifth of its
+    // importance and has waited since; (5,5) was never sampled.
+    for (c, waited) in [(1u8, 2.0f32), (2, 1.0), (3, 0.0)] {
+        let (w, i) = field(1, c);
+        assert!((w - waited / 30.0).abs() < 1e-6, "(1,{c}) idleness {w}");
+        assert!(
+            (i - 0.8 * importance(&map, 1, c)).abs() < 1e-6,
+            "(1,{c}) importance {i}"
+        );
+    }
+    let (w, i) = field(5, 5);
+    assert_eq!(w, 1.0);
+    assert!((i - importance(&map, 5, 5)).abs() < 1e-6);
+    assert_eq!(field(3, 3), (0.0, 0.0), "land");
+    assert_eq!(field(0, 0), (0.0, 0.0), "land");
+    // The image's gray (every plane) is the product, except under the boat.
+    for k in (0..cells).filter(|&k| map.is_water_index(k) && k != at(1, 3)) {
+        let gray = 1.0 - fields[k] * fields[cells + k];
+        assert!(
+            (obs[k] - gray).abs() < 1e-6,
+            "cell {k}: gray {} vs {gray}",
+            obs[k]
+        );
+    }
+    assert!(
+        batch.fields(&mut fields[1..]).is_err(),
+        "a short buffer is refused"
+    );
+}
+
 /// The environment keeps its image step by step, repainting only the cells
 /// whose colour changed; at every step of every episode it is the image
 /// the core paints from scratch (`write_observation`), bit for bit, for

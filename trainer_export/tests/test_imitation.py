@@ -17,7 +17,7 @@ import torch
 from trainer_export import _env
 from trainer_export.cli import main
 from trainer_export.imitation import (Labelled, agreement, collect, fit, fresh_net, greedy_agreement, report,
-                                     with_step_plane)
+                                     with_planes)
 from trainer_export.train import TrainConfig, make_net, train
 
 REPO = Path(__file__).resolve().parents[2]
@@ -45,7 +45,7 @@ def test_report_gaps_worked_by_hand():
     values[0, 1, 4], values[0, 1, 5] = 3.0, 2.4  # boat 1 took 5, worth 0.6 less than the label 4
     values[1, 0, 1], values[1, 0, 7] = 1.0, 0.9  # boat 0 took 7, worth 0.1 less than the label 1
     data = Labelled(np.zeros((2, 3, 2, 2), np.float32), np.array([[2, 5], [7, 3]]), np.array([[2, 4], [1, 3]]),
-                    values, np.array([0, 1]))
+                    values, np.array([0, 1]), np.zeros((2, 2, 2, 2), np.float32))
     row = report(data, np.array([[2, 4], [1, -1]]))
     assert row["states"] == 2 and row["labelled"] == 4
     assert row["net_vs_teacher"] == pytest.approx(0.5)
@@ -73,6 +73,7 @@ def test_collect_is_the_boats_decision_and_its_teacher_step_by_step(tmp_path):
     for t in range(steps):
         rows = slice(3 * t, 3 * t + 3)
         np.testing.assert_array_equal(data.obs[rows], obs)
+        np.testing.assert_array_equal(data.fields[rows], env.fields())
         with torch.no_grad():
             q = net(torch.from_numpy(obs)).numpy()
         moves = env.decide(np.ascontiguousarray(q, dtype=np.float32))
@@ -80,6 +81,15 @@ def test_collect_is_the_boats_decision_and_its_teacher_step_by_step(tmp_path):
         labels = env.plan_fleet(30, 1, first=moves)
         np.testing.assert_array_equal(data.labels[rows], np.where(labels == 8, -1, labels))
         obs, _, _, _ = env.step(np.where(moves == 8, q.argmax(axis=2), moves).astype(np.int64))
+    # The fields are what the image's gray holds as one product: on water
+    # not under a boat, gray = 1 - idleness * importance.
+    gray = 1.0 - data.fields[:, 0] * data.fields[:, 1]
+    land = np.all(data.obs == np.array([0.4, 0.2, 0.2], np.float32)[None, :, None, None], axis=1)
+    boat = ~np.all(data.obs == data.obs[:, :1], axis=1)  # a coloured cell
+    water = ~land & ~boat
+    np.testing.assert_allclose(data.obs[:, 0][water], gray[water], atol=1e-6)
+    assert np.all(data.fields[:, 0][land] == 0.0) and np.all(data.fields[:, 1][land] == 0.0)
+    assert 0.0 < data.fields[:, 1][water].max() <= 1.0 and data.fields[:, 0][water].max() == 1.0
     # The planner is deterministic: the same budget, offered the same
     # move, plans the same.
     assert report(data, far)["teacher_vs_longer"] == 1.0
@@ -116,10 +126,16 @@ def test_fit_learns_a_target_it_can_represent(tmp_path):
 
 def test_the_step_plane_carries_the_mission_step(tmp_path):
     obs = np.zeros((2, 3, 2, 2), np.float32)
-    planes = with_step_plane(obs, np.array([3, 15]), 30)
+    planes = with_planes(obs, np.array([3, 15]), 30)
     assert planes.shape == (2, 4, 2, 2)
     np.testing.assert_array_equal(planes[:, :3], obs)
     np.testing.assert_allclose(planes[:, 3], [np.full((2, 2), 0.1), np.full((2, 2), 0.5)])
+    fields = np.arange(16, dtype=np.float32).reshape(2, 2, 2, 2)
+    both = with_planes(obs, np.array([3, 15]), 30, fields)
+    assert both.shape == (2, 6, 2, 2)
+    np.testing.assert_array_equal(both[:, :4], planes)
+    np.testing.assert_array_equal(both[:, 4:], fields)
+    np.testing.assert_array_equal(with_planes(obs, fields=fields)[:, 3:], fields)
     # Labels that change with the step alone (move 3 in the mission's
     # first ten steps, move 5 in its last ten, none between): the
     # step-plane net fits them all, on episodes it has not seen too.
@@ -130,9 +146,9 @@ def test_the_step_plane_carries_the_mission_step(tmp_path):
     def states(episodes, seed):
         data, _ = collect(player, MAP, 2, episodes, seed, 5, epsilon=0.5)
         labels = np.select([data.steps[:, None] < 10, data.steps[:, None] >= 20], [3, 5], -1).repeat(2, axis=1)
-        return dataclasses.replace(data, obs=with_step_plane(data.obs, data.steps, 30), labels=labels)
+        return dataclasses.replace(data, obs=with_planes(data.obs, data.steps, 30), labels=labels)
 
-    net = fit(fresh_net(cfg, 8, 2, "", step_plane=True), states(4, 1), states(2, 2), epochs=10, lr=1e-2, batch=16,
+    net = fit(fresh_net(cfg, 8, 2, "", more_planes=1), states(4, 1), states(2, 2), epochs=10, lr=1e-2, batch=16,
               log=lambda _: None)
     assert greedy_agreement(net, states(2, 3)) == 1.0
     # The same net without the plane cannot tell the steps apart.
@@ -163,8 +179,15 @@ def test_agreement_and_imitate_commands(tmp_path, capsys):
                  "--iterations", "20", "--filters", "4", "--conv-layers", "2", "--dilations", "", "--epochs", "1",
                  "--eval-episodes", "2", "--threads", "1", "--step-plane"]) == 0
     assert "fitted_r_mean" in capsys.readouterr().out.splitlines()[-1]
+    # So is the field-plane net, with the step too: 3 + 1 + 2 planes in.
+    assert main(["imitate", "--run-dir", cfg.run_dir, "--episodes", "1", "--held-out-episodes", "1",
+                 "--iterations", "20", "--filters", "4", "--conv-layers", "2", "--dilations", "", "--epochs", "1",
+                 "--eval-episodes", "2", "--threads", "1", "--step-plane", "--field-planes"]) == 0
+    last = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert last["parameters"] == (6 * 4 * 9 + 4) + (4 * 4 * 9 + 4) + (4 * 4 + 4) + (4 * 16 + 16)
     assert main(["imitate", "--run-dir", cfg.run_dir, "--from-playing", "--step-plane"]) == 2
     assert "--step-plane" in capsys.readouterr().err
+    assert main(["imitate", "--run-dir", cfg.run_dir, "--from-playing", "--field-planes"]) == 2
     # A battery-aware run is refused with one line (its teacher plans
     # without batteries).
     batteries = dataclasses.replace(cfg, batteries=True, run_dir=str(tmp_path / "batteries"))

@@ -25,7 +25,7 @@ import torch
 from .curves import Curve, plot, summarise
 from .evaluate import OnnxPolicy, evaluate
 from .export import export_policy
-from .imitation import collect, fit, fresh_net, report, with_step_plane
+from .imitation import collect, fit, fresh_net, report, with_planes
 from .train import TrainConfig, make_net, train
 from . import _env
 
@@ -143,7 +143,10 @@ def main(argv: list[str] | None = None) -> int:
     im.add_argument("--from-playing", action="store_true",
                     help="fit the playing network itself (a copy), not a fresh one of the trunk below")
     im.add_argument("--step-plane", action="store_true",
-                    help="feed the fresh network the mission step as a fourth plane (a diagnostic net, never exported)")
+                    help="feed the fresh network the mission step as one more plane (a diagnostic net, never exported)")
+    im.add_argument("--field-planes", action="store_true",
+                    help="feed the fresh network the idleness and the importance as two more planes, apart (a "
+                         "diagnostic net, never exported)")
     im.add_argument("--filters", type=int, default=16)
     im.add_argument("--conv-layers", type=int, default=5)
     im.add_argument("--dilations", default="1,2,4,2,1")
@@ -189,9 +192,9 @@ def main(argv: list[str] | None = None) -> int:
             if cfg.batteries or cfg.view != "shared":
                 raise ValueError(f"{ns.run_dir}: batteries {cfg.batteries}, view {cfg.view!r}; expected a run "
                                  f"without batteries on the shared view")
-            if ns.from_playing and ns.step_plane:
-                raise ValueError("imitate: --from-playing and --step-plane: expected one (the playing net has no "
-                                 "step plane)")
+            if ns.from_playing and (ns.step_plane or ns.field_planes):
+                raise ValueError("imitate: --from-playing with --step-plane or --field-planes: expected one (the "
+                                 "playing net has no more planes)")
             torch.set_num_threads(ns.threads)
             play = dict(threads=ns.threads, mission_steps=cfg.mission_steps)
             train_set, _ = collect(net, cfg.map_dir, cfg.agents, ns.episodes, ns.seed, ns.iterations,
@@ -200,15 +203,17 @@ def main(argv: list[str] | None = None) -> int:
                                   ns.iterations, **play)
             print(json.dumps({"states": len(train_set.obs), "held_out_states": len(held_out.obs),
                               "playing_net": report(held_out, None)}), flush=True)
-            planes = None
-            if ns.step_plane:
-                def planes(obs, t):
-                    return with_step_plane(obs, np.full(len(obs), t), cfg.mission_steps)
+            planes, more = None, int(ns.step_plane) + 2 * int(ns.field_planes)
+            if more:
+                def planes(obs, t, env):
+                    return with_planes(obs, np.full(len(obs), t) if ns.step_plane else None, cfg.mission_steps,
+                                       env.fields() if ns.field_planes else None)
 
                 for data in (train_set, held_out):
-                    data.obs = with_step_plane(data.obs, data.steps, cfg.mission_steps)
+                    data.obs = with_planes(data.obs, data.steps if ns.step_plane else None, cfg.mission_steps,
+                                           data.fields if ns.field_planes else None)
             start = copy.deepcopy(net) if ns.from_playing else fresh_net(cfg, ns.filters, ns.conv_layers,
-                                                                         ns.dilations, ns.step_plane)
+                                                                         ns.dilations, more)
             fitted = fit(start, train_set, held_out, ns.epochs, ns.lr,
                          log=lambda row: print(json.dumps(row), flush=True))
             steps = cfg.mission_steps

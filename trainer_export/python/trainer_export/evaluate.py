@@ -40,8 +40,9 @@ def evaluate(net: torch.nn.Module, map_dir: str, agents: int, episodes: int = 10
     do (the environment's one conflict rule: in id order, each boat's best
     legal move that cannot collide with what is already decided, else stay);
     ``decode="argmax"`` takes each head's raw argmax, as the paper's
-    evaluation did. ``planes(obs, t)``, when given, is what the net is fed
-    at mission step t instead of the image ``obs``."""
+    evaluation did. ``planes(obs, t, env)``, when given, is what the net is
+    fed at mission step t instead of the image ``obs`` (``env``: the
+    ``BatchEnv`` played)."""
     if decode not in ("deconflict", "argmax"):
         raise ValueError(f"decode {decode!r}: expected 'deconflict' or 'argmax'")
     env = _env.BatchEnv(map_dir, agents, episodes, seed, batteries=batteries, view=view, mission_steps=mission_steps)
@@ -51,7 +52,7 @@ def evaluate(net: torch.nn.Module, map_dir: str, agents: int, episodes: int = 10
     net.eval()
     with torch.no_grad():
         while not done:
-            q = net(torch.from_numpy(obs if planes is None else planes(obs, t)))
+            q = net(torch.from_numpy(obs if planes is None else planes(obs, t, env)))
             t += 1
             if decode == "argmax":
                 actions = q.argmax(dim=2).numpy().astype(np.int64)

@@ -4,7 +4,8 @@ own joint move (the boat's decision, ``firmware_sim evaluate --policy NET
 --planner I``), the share of moves the two agree on, and a fresh network
 fitted to those labels by cross-entropy (behaviour cloning), to see what a
 trunk of a given size can learn from them, with the image alone or with
-the mission step as one more plane."""
+more planes: the mission step, or the idleness and the importance that the
+image's gray holds as one product."""
 
 from __future__ import annotations
 
@@ -28,31 +29,41 @@ class Labelled:
     stay); ``labels`` [S, N] the teacher's (-1: stay, which the network
     cannot say); ``values`` [S, N, 8] what each move is worth to the
     teacher's plan as the boat's first move (NaN: unknown); ``steps`` [S]
-    the mission step of each state."""
+    the mission step of each state; ``fields`` [S, 2, H, W] its idleness and
+    importance planes (``BatchEnv.fields``)."""
 
     obs: np.ndarray
     moves: np.ndarray
     labels: np.ndarray
     values: np.ndarray
     steps: np.ndarray
+    fields: np.ndarray
 
 
-class StepPlaneFieldQNet(FieldQNet):
+class PlanesFieldQNet(FieldQNet):
     """A diagnostic, never exported: :class:`FieldQNet` whose trunk is also
-    fed a fourth plane, the mission step as a share of the mission's
-    length, everywhere; each boat's head is read from the image's three
-    planes as before. It asks whether the step, which the image does not
-    show, is what a network needs to follow its teacher."""
+    fed more planes after the image's three (:func:`with_planes`); each
+    boat's head is read from the image's three planes as before. It asks
+    whether what the image does not show (the step), or shows only as a
+    product (idleness and importance), is what a network needs to follow
+    its teacher."""
 
     def forward(self, state: torch.Tensor) -> torch.Tensor:
         return self._read(self.field(state), state[:, :3])
 
 
-def with_step_plane(obs: np.ndarray, steps: np.ndarray, mission_steps: int) -> np.ndarray:
-    """``obs`` [S, 3, H, W] with a fourth plane, ``steps / mission_steps``."""
-    plane = np.broadcast_to((np.asarray(steps, np.float32) / mission_steps)[:, None, None, None],
-                            (len(obs), 1, *obs.shape[2:]))
-    return np.concatenate([obs, plane], axis=1)
+def with_planes(obs: np.ndarray, steps: np.ndarray | None = None, mission_steps: int = 30,
+                fields: np.ndarray | None = None) -> np.ndarray:
+    """``obs`` [S, 3, H, W] with more planes: with ``steps`` [S], one plane
+    ``steps / mission_steps`` everywhere; then with ``fields`` [S, 2, H, W],
+    those two."""
+    more = [obs]
+    if steps is not None:
+        more.append(np.broadcast_to((np.asarray(steps, np.float32) / mission_steps)[:, None, None, None],
+                                    (len(obs), 1, *obs.shape[2:])))
+    if fields is not None:
+        more.append(np.asarray(fields, np.float32))
+    return np.concatenate(more, axis=1)
 
 
 def agreement(moves: np.ndarray, labels: np.ndarray) -> float:
@@ -85,7 +96,8 @@ def collect(net: torch.nn.Module, map_dir: str, agents: int, episodes: int, seed
             moves = env.decide(np.ascontiguousarray(q, dtype=np.float32))
             labels, values = env.plan_fleet(iterations, threads, values=True, first=moves)
             far = env.plan_fleet(longer, threads, first=moves) if longer else None
-            rows.append((obs.copy(), moves.copy(), labels, values, far, np.full(len(obs), t, np.int64)))
+            rows.append((obs.copy(), moves.copy(), labels, values, far, np.full(len(obs), t, np.int64),
+                         env.fields()))
             explore = rng.random(moves.shape) < epsilon
             acted = np.where(explore, random_legal(rng, env.legal_moves()), moves)
             # Where the conflict rule stays, the raw argmax, as in training.
@@ -99,7 +111,8 @@ def collect(net: torch.nn.Module, map_dir: str, agents: int, episodes: int, seed
     def label(x):
         return np.where(x == ACTIONS, -1, x).astype(np.int64)
 
-    data = Labelled(stack(0), stack(1).astype(np.int64), label(stack(2)), stack(3).astype(np.float32), stack(5))
+    data = Labelled(stack(0), stack(1).astype(np.int64), label(stack(2)), stack(3).astype(np.float32), stack(5),
+                    stack(6))
     return data, (label(stack(4)) if longer else None)
 
 
@@ -172,15 +185,16 @@ def fit(net: torch.nn.Module, train: Labelled, held_out: Labelled, epochs: int, 
     return net
 
 
-def fresh_net(cfg: TrainConfig, filters: int, conv_layers: int, dilations: str, step_plane: bool = False,
+def fresh_net(cfg: TrainConfig, filters: int, conv_layers: int, dilations: str, more_planes: int = 0,
               seed: int = 0) -> torch.nn.Module:
     """A new field-trunk net for ``cfg``'s map and fleet, of that size,
-    its weights drawn from ``seed``; with ``step_plane``, a
-    :class:`StepPlaneFieldQNet`, fed the images of :func:`with_step_plane`."""
+    its weights drawn from ``seed``; with ``more_planes``, a
+    :class:`PlanesFieldQNet` fed the image and that many more planes
+    (:func:`with_planes`)."""
     torch.manual_seed(seed)
     info = _env.map_info(cfg.map_dir)
-    if not step_plane:
+    if not more_planes:
         sized = dataclasses.replace(cfg, trunk="field", filters=filters, conv_layers=conv_layers, dilations=dilations)
         return make_net(sized, (3, info["rows"], info["cols"]))
-    return StepPlaneFieldQNet(4, info["rows"], info["cols"], cfg.agents, _env.contract()["agent_colours"],
-                              filters=filters, layers=conv_layers, dilations=_dilations(dilations))
+    return PlanesFieldQNet(3 + more_planes, info["rows"], info["cols"], cfg.agents, _env.contract()["agent_colours"],
+                           filters=filters, layers=conv_layers, dilations=_dilations(dilations))

@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use firmware_sim::batch::{BatchEnv as RustBatchEnv, BatchView};
+use firmware_sim::batch::{BatchEnv as RustBatchEnv, BatchView, FIELD_PLANES};
 use firmware_sim::env::{Charges, EnvConfig, episode_seed};
 use firmware_sim::policy::PlannerPolicy;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3};
@@ -152,6 +152,18 @@ impl PyBatchEnv {
     fn observe<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.inner.observe(&mut self.obs).map_err(value_error)?;
         self.obs_array(py)
+    }
+
+    /// Every environment's field, the two numbers the image's gray holds
+    /// as one product, apart: float32 `[batch, 2, rows, cols]`, plane 0
+    /// the idleness as a share of its maximum, plane 1 the current
+    /// (depleted) importance, both 0 on land.
+    fn fields<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let b = self.inner.len();
+        let mut out = vec![0.0; self.inner.field_stride() * b];
+        self.inner.fields(&mut out).map_err(value_error)?;
+        let shape = vec![b, FIELD_PLANES, self.map.rows(), self.map.cols()];
+        Ok(PyArray1::from_vec(py, out).reshape(shape)?.into_any())
     }
 
     /// Restarts every environment on a fresh episode; returns observations.
