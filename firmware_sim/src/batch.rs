@@ -186,20 +186,15 @@ impl BatchEnv {
     pub fn fields(&self, out: &mut [f32]) -> Result<(), BatchError> {
         let stride = self.field_stride();
         check("fields", stride * self.len(), out.len())?;
+        // `max(1)`: an empty batch has stride 0, which `chunks_mut` refuses.
         for (env, chunk) in self.envs.iter().zip(out.chunks_mut(stride.max(1))) {
             let (map, visits, t) = (env.map(), env.visits(), env.t());
             let (idleness, importance) = chunk.split_at_mut(map.len());
-            for i in 0..map.len() {
-                let water = map.is_water_index(i);
-                idleness[i] = if water {
-                    visits.idleness_fraction(i, t)
+            for (i, (w, v)) in idleness.iter_mut().zip(importance).enumerate() {
+                (*w, *v) = if map.is_water_index(i) {
+                    (visits.idleness_fraction(i, t), visits.importance(map, i))
                 } else {
-                    0.0
-                };
-                importance[i] = if water {
-                    visits.importance(map, i)
-                } else {
-                    0.0
+                    (0.0, 0.0)
                 };
             }
         }

@@ -203,15 +203,19 @@ def main(argv: list[str] | None = None) -> int:
                                   ns.iterations, **play)
             print(json.dumps({"states": len(train_set.obs), "held_out_states": len(held_out.obs),
                               "playing_net": report(held_out, None)}), flush=True)
-            planes, more = None, int(ns.step_plane) + 2 * int(ns.field_planes)
-            if more:
+            def fed(obs, steps, fields):
+                """What the fitted net is fed: the image and the planes asked for."""
+                return with_planes(obs, steps() if ns.step_plane else None, cfg.mission_steps,
+                                   fields() if ns.field_planes else None)
+
+            planes = None
+            if ns.step_plane or ns.field_planes:
                 def planes(obs, t, env):
-                    return with_planes(obs, np.full(len(obs), t) if ns.step_plane else None, cfg.mission_steps,
-                                       env.fields() if ns.field_planes else None)
+                    return fed(obs, lambda: np.full(len(obs), t), env.fields)
 
                 for data in (train_set, held_out):
-                    data.obs = with_planes(data.obs, data.steps if ns.step_plane else None, cfg.mission_steps,
-                                           data.fields if ns.field_planes else None)
+                    data.obs = fed(data.obs, lambda: data.steps, lambda: data.fields)
+            more = train_set.obs.shape[1] - 3
             start = copy.deepcopy(net) if ns.from_playing else fresh_net(cfg, ns.filters, ns.conv_layers,
                                                                          ns.dilations, more)
             fitted = fit(start, train_set, held_out, ns.epochs, ns.lr,
