@@ -23,8 +23,8 @@ from trainer_export.export import export_policy
 from trainer_export.nets import ACTIONS, DuelingQNet, FieldQNet, IndependentFieldQNets
 from trainer_export.replay import NStep, Replay
 from trainer_export.evaluate import evaluate
-from trainer_export.train import (TrainConfig, _learning_rate, evaluation_label, graded_margins, learning_curve_title,
-                                   legal_argmax, make_net, margin_loss, random_legal, train)
+from trainer_export.train import (TrainConfig, _initial_state, _learning_rate, evaluation_label, graded_margins,
+                                   learning_curve_title, legal_argmax, make_net, margin_loss, random_legal, train)
 
 REPO = Path(__file__).resolve().parents[2]
 MAP = str(REPO / "maps" / "ypacarai_14x10")
@@ -317,6 +317,68 @@ def test_init_from_continues_a_run_and_counts_its_training(tmp_path):
         train(dataclasses.replace(cont, filters=8, run_dir=str(tmp_path / "d")))
     with pytest.raises(FileNotFoundError, match="no such checkpoint"):
         train(dataclasses.replace(cont, init_from=str(tmp_path / "none.pt"), run_dir=str(tmp_path / "e")))
+
+
+def _shipped_n3(map_dir: str = MAP, **over) -> TrainConfig:
+    """A config of the shipped ``ddql_n3``'s net (``scripts/train_models.sh``),
+    started from that model."""
+    cfg = dict(map_dir=map_dir, agents=3, algorithm="ddql", trunk="field", filters=32, conv_layers=4,
+               dilations="1,2,4,1", init_from=str(REPO / "models" / "ddql_n3.onnx"), eval_episodes=4)
+    cfg.update(over)
+    return TrainConfig(**cfg)
+
+
+def test_init_from_an_exported_policy_is_the_net_that_made_its_golden_vectors():
+    """A shipped model's weights, read back from its ONNX file, give the
+    Q-values PyTorch wrote into its golden file when it was exported."""
+    cfg = _shipped_n3()
+    net = make_net(cfg, _env.BatchEnv(MAP, 3, 1, 0).image_shape)
+    summary = _initial_state(cfg, net)
+    _, inputs, outputs = golden.read(REPO / "models" / "ddql_n3.golden")
+    with torch.no_grad():
+        q = net.eval()(torch.from_numpy(inputs.copy())).numpy()
+    assert np.abs(q - outputs).max() < 1e-5
+    props = {p.key: p.value for p in onnx.load(cfg.init_from).metadata_props}
+    assert summary == {**json.loads(props["training"]), "map": "ypacarai_14x10"}
+
+
+def test_init_from_an_exported_policy_trains_on_another_lake_and_counts_both(tmp_path):
+    """The field trunk's weights do not depend on the grid: a run on the
+    example lake (12×11) starts from Ypacaraí's net (14×10) and records
+    which map each stage was trained on."""
+    lake = str(REPO / "maps" / "trefoil_lake")
+    first = train(tiny(tmp_path / "a", trunk="field", filters=4, conv_layers=2))
+    model, _ = export_policy(first.net, tmp_path / "models", "small", MAP, 2, first.summary)
+    cont = tiny(tmp_path / "b", map_dir=lake, trunk="field", filters=4, conv_layers=2, episodes=4,
+                init_from=str(model))
+    start = make_net(cont, _env.BatchEnv(lake, 2, 1, 0).image_shape)
+    _initial_state(cont, start)
+    for name, weight in first.net.state_dict().items():
+        assert torch.equal(start.state_dict()[name], weight), name
+    s = train(cont).summary
+    assert (s["map"], s["init_from"]["map"]) == ("trefoil_lake", "ypacarai_14x10")
+    assert s["episodes"] == 8 + 4
+    assert s["init_from"] == first.summary
+
+
+def test_init_from_an_exported_policy_refuses_another_net_by_name(tmp_path):
+    image = _env.BatchEnv(MAP, 3, 1, 0).image_shape
+
+    def refused(cfg: TrainConfig, error, message: str) -> None:
+        with pytest.raises(error, match=message):
+            _initial_state(cfg, make_net(cfg, image))
+
+    refused(_shipped_n3(dilations=""), ValueError, r"trained with dilations \[1, 2, 4, 1\], this run has \[1, 1, 1, 1\]")
+    refused(_shipped_n3(filters=16), ValueError, "does not fit a ddql field net for 3 boats")
+    refused(_shipped_n3(init_from=str(REPO / "models" / "ddql_n4.onnx")), ValueError,
+            "does not fit a ddql field net for 3 boats")
+    refused(_shipped_n3(init_from=str(REPO / "models" / "ddql_n3_battery.onnx")), ValueError,
+            "trained with batteries = True, this run has False")
+    refused(_shipped_n3(init_from=str(REPO / "models" / "dueling_n3.onnx")), ValueError,
+            "architecture = 'dueling-field', this run's net is 'ddql-field'")
+    refused(_shipped_n3(init_from=str(tmp_path / "none.onnx")), FileNotFoundError, "no such model")
+    (tmp_path / "bad.onnx").write_bytes(b"not a model")
+    refused(_shipped_n3(init_from=str(tmp_path / "bad.onnx")), ValueError, "not an ONNX model")
 
 
 def _planner_episodes(seed: int, episodes: int, samples: int, fresh: bool) -> list[float]:

@@ -20,8 +20,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import onnx
 import torch
 import torch.nn.functional as F
+from onnx import numpy_helper
 from tqdm import tqdm
 
 from . import _env
@@ -122,10 +124,11 @@ class TrainConfig:
     eval_seed: int = 1
     #: Stop early once this wall time (s) is spent (0: no limit).
     max_seconds: float = 0.0
-    #: Start from this checkpoint (a run's ``best.pt``) instead of a fresh
-    #: net; same algorithm, agents and trunk. The summary then counts the
-    #: episodes and wall time of the run that wrote it (its ``summary.json``
-    #: beside the checkpoint) as well.
+    #: Start from this checkpoint (a run's ``best.pt``) or exported policy
+    #: (``NAME.onnx``) instead of a fresh net; same algorithm, agents,
+    #: batteries and net, any map. The summary then counts the episodes and
+    #: wall time of the run that made it (its ``summary.json`` beside the
+    #: checkpoint, the model's ``training`` metadata) as well.
     init_from: str = ""
     #: Also keep the net of every periodic evaluation, as
     #: ``checkpoints/episode_E.pt`` with its counters in ``episode_E.json``
@@ -165,31 +168,84 @@ def _learning_rate(cfg: TrainConfig, episode: int) -> float:
 
 def _initial_state(cfg: TrainConfig, net: torch.nn.Module) -> dict | None:
     """Loads ``cfg.init_from`` into ``net``; returns the summary of the run
-    that wrote it (None without ``init_from``)."""
+    that wrote it (None without ``init_from``). A run's checkpoint
+    (``best.pt``, with its ``summary.json`` beside it) or an exported policy
+    (``NAME.onnx``: its weights and its ``training`` metadata), of the
+    same algorithm, fleet size, batteries and trunk; the map may differ,
+    since the field trunk's weights do not depend on the grid."""
     if not cfg.init_from:
         return None
     path = Path(cfg.init_from)
-    try:
-        state = torch.load(path, weights_only=True)
-    except FileNotFoundError:
-        raise FileNotFoundError(f"init from {path}: no such checkpoint") from None
-    except Exception as err:  # torch raises several types for a bad file
-        raise ValueError(f"init from {path}: not a checkpoint ({err})") from None
+    if path.suffix == ".onnx":
+        state, summary = _exported_state(path, net)
+    else:
+        state, summary = _checkpoint_state(path)
     try:
         net.load_state_dict(state)
     except RuntimeError as err:
         first = str(err).strip().splitlines()[0]
         raise ValueError(f"init from {path}: does not fit a {cfg.algorithm} {cfg.trunk} net for "
                          f"{cfg.agents} boats ({first})") from None
-    prior = path.with_name("summary.json")
-    if not prior.exists():
-        raise FileNotFoundError(f"init from {path}: no summary.json beside it (its training would go uncounted)")
-    summary = json.loads(prior.read_text())
     for key in ("algorithm", "agents", "batteries"):
         if summary.get(key) != getattr(cfg, key):
             raise ValueError(f"init from {path}: trained with {key} = {summary.get(key)!r}, "
                              f"this run has {getattr(cfg, key)!r}")
+    # What the weights' shapes cannot tell: the trunk and the dilations
+    # (a net of other dilations would load, and compute something else).
+    made = summary.get("hyperparameters", {})
+    if made.get("trunk", cfg.trunk) != cfg.trunk:
+        raise ValueError(f"init from {path}: trained with trunk = {made['trunk']!r}, this run has {cfg.trunk!r}")
+    if "dilations" in made:
+        theirs = _dilations(made["dilations"]) or [1] * made.get("conv_layers", cfg.conv_layers)
+        ours = _dilations(cfg.dilations) or [1] * cfg.conv_layers
+        if theirs != ours:
+            raise ValueError(f"init from {path}: trained with dilations {theirs}, this run has {ours} "
+                             "(--dilations as the net it starts from)")
     return summary
+
+
+def _checkpoint_state(path: Path) -> tuple[dict, dict]:
+    """A run's ``best.pt`` and the summary of that run."""
+    try:
+        state = torch.load(path, weights_only=True)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"init from {path}: no such checkpoint") from None
+    except Exception as err:  # torch raises several types for a bad file
+        raise ValueError(f"init from {path}: not a checkpoint ({err})") from None
+    prior = path.with_name("summary.json")
+    if not prior.exists():
+        raise FileNotFoundError(f"init from {path}: no summary.json beside it (its training would go uncounted)")
+    return state, json.loads(prior.read_text())
+
+
+def _exported_state(path: Path, net: torch.nn.Module) -> tuple[dict, dict]:
+    """The weights of an exported policy, by the names the export gave
+    them (the net's own parameter names; buffers stay the net's own), and
+    its ``training`` summary, with the map it was trained on."""
+    try:
+        model = onnx.load(str(path))
+    except FileNotFoundError:
+        raise FileNotFoundError(f"init from {path}: no such model") from None
+    except Exception as err:  # protobuf raises several types for a bad file
+        raise ValueError(f"init from {path}: not an ONNX model ({err})") from None
+    props = {p.key: p.value for p in model.metadata_props}
+    if props.get("architecture") != net.architecture:
+        raise ValueError(f"init from {path}: architecture = {props.get('architecture')!r}, "
+                         f"this run's net is {net.architecture!r}")
+    try:
+        summary = json.loads(props["training"])
+    except (KeyError, ValueError):
+        raise ValueError(f"init from {path}: metadata 'training' missing or not JSON "
+                         "(expected a policy exported by this trainer)") from None
+    summary.setdefault("map", props.get("map_name"))
+    weights = {w.name: w for w in model.graph.initializer}
+    state = net.state_dict()
+    for name in dict(net.named_parameters()):
+        if name not in weights:
+            raise ValueError(f"init from {path}: no weights named {name!r} "
+                             f"(expected a {net.architecture} policy exported by this trainer)")
+        state[name] = torch.from_numpy(numpy_helper.to_array(weights[name]).copy())
+    return state, summary
 
 
 def _seed_everything(seed: int) -> np.random.Generator:
@@ -464,6 +520,7 @@ def train(cfg: TrainConfig) -> TrainResult:
         "agents": cfg.agents,
         "seed": cfg.seed,
         "batteries": cfg.batteries,
+        "map": _env.map_info(cfg.map_dir)["name"],
         **_counters(dict(episode=episode, wall_s=wall, gradient_steps=grad_steps, env_steps=env_steps,
                          network_updates=grad_steps * updates_per_step), before),
         "final_mean_reward": round(float(np.mean(recent[-100:])) if recent else 0.0, 4),
