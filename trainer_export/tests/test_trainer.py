@@ -376,6 +376,10 @@ def test_init_from_an_exported_policy_refuses_another_net_by_name(tmp_path):
             "trained with batteries = True, this run has False")
     refused(_shipped_n3(init_from=str(REPO / "models" / "dueling_n3.onnx")), ValueError,
             "architecture = 'dueling-field', this run's net is 'ddql-field'")
+    # The shipped IDQL models keep the layout of their weights from before
+    # each boat's net became a one-boat FieldQNet.
+    refused(_shipped_n3(algorithm="idql", agents=2, dilations="", init_from=str(REPO / "models" / "idql_n2.onnx")),
+            ValueError, "no weights named 'nets.0.field.first.weight'")
     refused(_shipped_n3(init_from=str(tmp_path / "none.onnx")), FileNotFoundError, "no such model")
     (tmp_path / "bad.onnx").write_bytes(b"not a model")
     refused(_shipped_n3(init_from=str(tmp_path / "bad.onnx")), ValueError, "not an ONNX model")
