@@ -319,10 +319,10 @@ def test_init_from_continues_a_run_and_counts_its_training(tmp_path):
         train(dataclasses.replace(cont, init_from=str(tmp_path / "none.pt"), run_dir=str(tmp_path / "e")))
 
 
-def _shipped_n3(map_dir: str = MAP, **over) -> TrainConfig:
+def _shipped_n3(**over) -> TrainConfig:
     """A config of the shipped ``ddql_n3``'s net (``scripts/train_models.sh``),
     started from that model."""
-    cfg = dict(map_dir=map_dir, agents=3, algorithm="ddql", trunk="field", filters=32, conv_layers=4,
+    cfg = dict(map_dir=MAP, agents=3, algorithm="ddql", trunk="field", filters=32, conv_layers=4,
                dilations="1,2,4,1", init_from=str(REPO / "models" / "ddql_n3.onnx"), eval_episodes=4)
     cfg.update(over)
     return TrainConfig(**cfg)
@@ -368,7 +368,8 @@ def test_init_from_an_exported_policy_refuses_another_net_by_name(tmp_path):
         with pytest.raises(error, match=message):
             _initial_state(cfg, make_net(cfg, image))
 
-    refused(_shipped_n3(dilations=""), ValueError, r"trained with dilations \[1, 2, 4, 1\], this run has \[1, 1, 1, 1\]")
+    refused(_shipped_n3(dilations=""), ValueError,
+            r"trained with dilations \[1, 2, 4, 1\], this run has \[1, 1, 1, 1\]")
     refused(_shipped_n3(filters=16), ValueError, "does not fit a ddql field net for 3 boats")
     refused(_shipped_n3(init_from=str(REPO / "models" / "ddql_n4.onnx")), ValueError,
             "does not fit a ddql field net for 3 boats")

@@ -190,11 +190,10 @@ def _initial_state(cfg: TrainConfig, net: torch.nn.Module) -> dict | None:
         if summary.get(key) != getattr(cfg, key):
             raise ValueError(f"init from {path}: trained with {key} = {summary.get(key)!r}, "
                              f"this run has {getattr(cfg, key)!r}")
-    # What the weights' shapes cannot tell: the trunk and the dilations
-    # (a net of other dilations would load, and compute something else).
+    # What the weights cannot tell (another trunk has other weights, and
+    # another architecture name): the dilations. A net of other dilations
+    # would load, and compute something else.
     made = summary.get("hyperparameters", {})
-    if made.get("trunk", cfg.trunk) != cfg.trunk:
-        raise ValueError(f"init from {path}: trained with trunk = {made['trunk']!r}, this run has {cfg.trunk!r}")
     if "dilations" in made:
         theirs = _dilations(made["dilations"]) or [1] * made.get("conv_layers", cfg.conv_layers)
         ours = _dilations(cfg.dilations) or [1] * cfg.conv_layers
