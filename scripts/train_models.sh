@@ -95,6 +95,18 @@ ARGS[try_ddql_n4_deep_offer3000]="${ARGS[ddql_n4_offer3000]} $DEEP --init-from $
 # 31; docs/RESULTS.md).
 ARGS[try_ddql_n4_deepchain_offer]="${ARGS[ddql_n4_offer]} $DEEP --init-from $RUNS/try_ddql_n4_deep/best.pt"
 ARGS[try_ddql_n4_deepchain_offer3000]="${ARGS[ddql_n4_offer3000]} $DEEP --init-from $RUNS/try_ddql_n4_deepchain_offer/best.pt"
+# Session 30: a wider trunk (48 filters, five dilated layers) through the
+# chain's two offered-teacher stages, started not by TD learning but from a
+# net fitted to the planner's labels (1000 episodes that the ddql_n4 shipped
+# until then plays, 36 epochs; `imitate`, below). The choice is the last
+# stage's best seed-1 evaluation, to be shipped only if it beats the
+# shipped net on both held-out seeds, 11 and 31 (docs/RESULTS.md).
+W48="--filters 48 $DEEP"
+declare -A FITS=(
+    [try_ddql_n4_w48_bc]="--model models/ddql_n4.onnx $W48 --epochs 36 --threads 2"
+)
+ARGS[try_ddql_n4_w48_offer]="${ARGS[ddql_n4_offer]} $W48 --init-from $RUNS/try_ddql_n4_w48_bc/best.pt --max-seconds 2400"
+ARGS[try_ddql_n4_w48_offer3000]="${ARGS[ddql_n4_offer3000]} $W48 --init-from $RUNS/try_ddql_n4_w48_offer/best.pt --max-seconds 2400"
 for n in 1 2 3 4; do
     for algorithm in dueling idql ddql; do
         name="${algorithm}_n$n"
@@ -108,6 +120,11 @@ names=("$@")
 [ ${#names[@]} -gt 0 ] || names=(ddql_n1 ddql_n2 ddql_n3 ddql_n4 ddql_n4_offer ddql_n4_offer3000 ddql_n4_offer3000b ddql_n3_battery
     dueling_n1 dueling_n2 dueling_n3 dueling_n4 idql_n1 idql_n2 idql_n3 idql_n4)
 for name in "${names[@]}"; do
+    if [ -n "${FITS[$name]+set}" ]; then
+        # shellcheck disable=SC2086
+        python -m trainer_export imitate ${FITS[$name]} --run-out "$RUNS/$name"
+        continue
+    fi
     [ -n "${ARGS[$name]+set}" ] || { echo "train_models.sh: no recipe named $name" >&2; exit 2; }
     export_args=(--export models --name "${name%_offer*}")
     # Comparisons, cost measurements and trials are written to RUNS only.

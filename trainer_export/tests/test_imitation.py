@@ -15,7 +15,9 @@ import pytest
 import torch
 
 from trainer_export import _env
-from trainer_export.cli import main
+from trainer_export.cli import _load_run, main
+from trainer_export.evaluate import evaluate
+from trainer_export.export import export_policy
 from trainer_export.imitation import (Labelled, agreement, collect, fit, fresh_net, greedy_agreement, report,
                                      with_planes)
 from trainer_export.train import TrainConfig, make_net, train
@@ -194,3 +196,40 @@ def test_agreement_and_imitate_commands(tmp_path, capsys):
     train(batteries)
     assert main(["agreement", "--run-dir", batteries.run_dir, "--episodes", "1"]) == 2
     assert "battery-aware" in capsys.readouterr().err
+
+
+def test_imitate_writes_a_run_that_training_continues(tmp_path, capsys):
+    cfg = small_cfg(tmp_path)
+    train(cfg)
+    _, net, summary = _load_run(cfg.run_dir)
+    onnx_path = export_policy(net, str(tmp_path / "models"), "small", MAP, 2, summary)[0]
+    capsys.readouterr()
+    out = tmp_path / "fit"
+    # Played by the exported model (ONNX Runtime), fitted to a trunk of
+    # its own (6 filters, dilations 1,2: not the playing net's), saved.
+    assert main(["imitate", "--model", str(onnx_path), "--episodes", "1", "--held-out-episodes", "1",
+                 "--iterations", "20", "--filters", "6", "--conv-layers", "2", "--dilations", "1,2", "--epochs", "1",
+                 "--eval-episodes", "2", "--threads", "1", "--run-out", str(out)]) == 0
+    last = json.loads(capsys.readouterr().out.splitlines()[-1])
+    written = json.loads((out / "summary.json").read_text())
+    assert written["fitted_to_labels"]["played_by"] == str(onnx_path)
+    assert written["fitted_to_labels"]["states"] == 30 and written["episodes"] == 0
+    assert written["best_eval_mean_reward"] == pytest.approx(last["fitted_r_mean"], abs=1e-4)
+    # The run reads back as the net that was fitted: the same weights and
+    # the same evaluation, on the same episodes.
+    fit_cfg, fitted, _ = _load_run(str(out))
+    assert (fit_cfg.filters, fit_cfg.conv_layers, fit_cfg.dilations) == (6, 2, "1,2")
+    assert evaluate(fitted, MAP, 2, 2, 1)["r_mean"] == pytest.approx(last["fitted_r_mean"], abs=1e-9)
+    # Training starts from it, and counts it as the stage before.
+    more = dataclasses.replace(cfg, filters=6, dilations="1,2", init_from=str(out / "best.pt"),
+                               run_dir=str(tmp_path / "more"), episodes=2)
+    assert train(more).summary["init_from"]["fitted_to_labels"]["played_by"] == str(onnx_path)
+    # A run of other dilations is refused by name.
+    with pytest.raises(ValueError, match="dilations"):
+        train(dataclasses.replace(more, dilations="1,1", run_dir=str(tmp_path / "other")))
+    # The exported model cannot be fitted further as a copy.
+    assert main(["imitate", "--model", str(onnx_path), "--from-playing"]) == 2
+    assert "--from-playing with --model" in capsys.readouterr().err
+    # A fit fed more planes is never written as a run.
+    assert main(["imitate", "--model", str(onnx_path), "--step-plane", "--run-out", str(tmp_path / "x")]) == 2
+    assert "--run-out" in capsys.readouterr().err and not (tmp_path / "x").exists()

@@ -17,6 +17,7 @@ import dataclasses
 import json
 import re
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +26,7 @@ import torch
 from .curves import Curve, plot, summarise
 from .evaluate import OnnxPolicy, evaluate
 from .export import export_policy
-from .imitation import collect, fit, fresh_net, report, with_planes
+from .imitation import collect, fit, fresh_net, report, save_run, with_planes
 from .train import TrainConfig, make_net, train
 from . import _env
 
@@ -133,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
     ag.add_argument("--threads", type=int, default=2)
     im = sub.add_parser("imitate", help="label the states a run's network visits with its planner teacher, then fit "
                                         "a fresh network of the given trunk to the labels by cross-entropy; JSON lines")
-    im.add_argument("--run-dir", required=True, help="the run whose network plays (and whose map and fleet are used)")
+    _add_policy_flags(im)  # the network that plays, whose map and fleet are used
     im.add_argument("--episodes", type=int, default=1000, help="labelled episodes to fit on")
     im.add_argument("--seed", type=int, default=100)
     im.add_argument("--epsilon", type=float, default=0.1, help="share of random legal moves while labelling")
@@ -155,6 +156,8 @@ def main(argv: list[str] | None = None) -> int:
     im.add_argument("--eval-episodes", type=int, default=300, help="then the fitted net's R̄ on these episodes")
     im.add_argument("--eval-seed", type=int, default=1)
     im.add_argument("--threads", type=int, default=2)
+    im.add_argument("--run-out", help="also write the fitted net here as a run (best.pt, summary.json, "
+                                      "config.json), which train --init-from and export read")
     ns = parser.parse_args(argv)
     try:
         if ns.command == "train":
@@ -188,13 +191,27 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps({"agents": agents, "episodes": ns.episodes, "seed": ns.seed,
                               "iterations": ns.iterations, "longer": ns.longer, **report(data, far)}))
         elif ns.command == "imitate":
-            cfg, net, _ = _load_run(ns.run_dir)
-            if cfg.batteries or cfg.view != "shared":
-                raise ValueError(f"{ns.run_dir}: batteries {cfg.batteries}, view {cfg.view!r}; expected a run "
+            net, map_dir, agents, view, steps, batteries = _policy(ns)
+            source = ns.model or ns.run_dir
+            if batteries or view != "shared":
+                raise ValueError(f"{source}: batteries {batteries}, view {view!r}; expected a network trained "
                                  f"without batteries on the shared view")
             if ns.from_playing and (ns.step_plane or ns.field_planes):
                 raise ValueError("imitate: --from-playing with --step-plane or --field-planes: expected one (the "
                                  "playing net has no more planes)")
+            if ns.from_playing and ns.model:
+                raise ValueError("imitate: --from-playing with --model: expected --run-dir (the copy fitted is "
+                                 "a PyTorch net; an exported model runs in ONNX Runtime)")
+            if ns.run_out and (ns.step_plane or ns.field_planes):
+                raise ValueError("imitate: --run-out with --step-plane or --field-planes: expected neither (a "
+                                 "net fed more planes is a diagnostic, never trained on or exported)")
+            cfg = TrainConfig(map_dir=map_dir, agents=agents, algorithm="ddql", mission_steps=steps, trunk="field",
+                              filters=ns.filters, conv_layers=ns.conv_layers, dilations=ns.dilations,
+                              threads=ns.threads, eval_episodes=ns.eval_episodes, eval_seed=ns.eval_seed)
+            if ns.from_playing:
+                cfg = dataclasses.replace(_load_run(ns.run_dir)[0], threads=ns.threads,
+                                          eval_episodes=ns.eval_episodes, eval_seed=ns.eval_seed)
+            start_s = time.monotonic()
             torch.set_num_threads(ns.threads)
             play = dict(threads=ns.threads, mission_steps=cfg.mission_steps)
             train_set, _ = collect(net, cfg.map_dir, cfg.agents, ns.episodes, ns.seed, ns.iterations,
@@ -218,15 +235,22 @@ def main(argv: list[str] | None = None) -> int:
             more = train_set.obs.shape[1] - 3
             start = copy.deepcopy(net) if ns.from_playing else fresh_net(cfg, ns.filters, ns.conv_layers,
                                                                          ns.dilations, more)
+            log = []
             fitted = fit(start, train_set, held_out, ns.epochs, ns.lr,
-                         log=lambda row: print(json.dumps(row), flush=True))
-            steps = cfg.mission_steps
-            print(json.dumps({"parameters": sum(p.numel() for p in fitted.parameters()),
-                              "fitted_r_mean": evaluate(fitted, cfg.map_dir, cfg.agents, ns.eval_episodes,
-                                                        ns.eval_seed, mission_steps=steps, planes=planes)["r_mean"],
-                              "playing_r_mean": evaluate(net, cfg.map_dir, cfg.agents, ns.eval_episodes,
-                                                         ns.eval_seed, mission_steps=steps)["r_mean"],
-                              "eval_episodes": ns.eval_episodes, "eval_seed": ns.eval_seed}))
+                         log=lambda row: (log.append(row), print(json.dumps(row), flush=True)))
+            row = {"parameters": sum(p.numel() for p in fitted.parameters()),
+                   "fitted_r_mean": evaluate(fitted, cfg.map_dir, cfg.agents, ns.eval_episodes,
+                                             ns.eval_seed, mission_steps=steps, planes=planes)["r_mean"],
+                   "playing_r_mean": evaluate(net, cfg.map_dir, cfg.agents, ns.eval_episodes,
+                                              ns.eval_seed, mission_steps=steps)["r_mean"],
+                   "eval_episodes": ns.eval_episodes, "eval_seed": ns.eval_seed}
+            print(json.dumps(row))
+            if ns.run_out:
+                fitting = {"played_by": str(source), "episodes": ns.episodes, "seed": ns.seed,
+                           "epsilon": ns.epsilon, "iterations": ns.iterations, "states": len(train_set.obs),
+                           "epochs": ns.epochs, "lr": ns.lr, "agreement": log[-1]}
+                save_run(fitted, ns.run_out, cfg, fitting, row["fitted_r_mean"], time.monotonic() - start_s)
+                print(f"wrote {ns.run_out}", file=sys.stderr)
         elif ns.command == "curves":
             curves = [Curve.read(run) for run in ns.runs]
             for row in summarise(curves):

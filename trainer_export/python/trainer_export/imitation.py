@@ -10,8 +10,10 @@ image's gray holds as one product."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -198,3 +200,39 @@ def fresh_net(cfg: TrainConfig, filters: int, conv_layers: int, dilations: str, 
         return make_net(sized, (3, info["rows"], info["cols"]))
     return PlanesFieldQNet(3 + more_planes, info["rows"], info["cols"], cfg.agents, _env.contract()["agent_colours"],
                            filters=filters, layers=conv_layers, dilations=_dilations(dilations))
+
+
+def save_run(net: torch.nn.Module, run_dir: str, cfg: TrainConfig, fitting: dict, eval_r_mean: float,
+             wall_s: float) -> Path:
+    """Writes ``net``, fitted to a teacher's labels, as a run folder that
+    ``train --init-from RUN/best.pt`` and ``export --run-dir RUN`` read:
+    ``best.pt``, ``config.json`` (``cfg``: its trunk, map and fleet) and
+    ``summary.json``. The summary counts no training episodes or TD steps
+    of its own (the labelled episodes were played by another net, named in
+    ``fitting`` with how it was fitted, whose own training is not counted
+    here) and the whole command's wall time, labelling included; its
+    evaluation is ``eval_r_mean`` on ``cfg``'s evaluation episodes."""
+    run = Path(run_dir)
+    run.mkdir(parents=True, exist_ok=True)
+    torch.save(net.state_dict(), run / "best.pt")
+    made = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("map_dir", "run_dir", "progress")}
+    (run / "config.json").write_text(json.dumps({**dataclasses.asdict(cfg), "run_dir": str(run)}, indent=2))
+    summary = {
+        "algorithm": cfg.algorithm,
+        "agents": cfg.agents,
+        "seed": cfg.seed,
+        "batteries": cfg.batteries,
+        "map": _env.map_info(cfg.map_dir)["name"],
+        "episodes": 0,
+        "wall_time_s": round(wall_s, 1),
+        "gradient_steps": 0,
+        "env_steps": 0,
+        "network_updates": 0,
+        "best_eval_mean_reward": round(float(eval_r_mean), 4),
+        "best_eval_episode": 0,
+        "eval_seed": cfg.eval_seed,
+        "fitted_to_labels": fitting,
+        "hyperparameters": made,
+    }
+    (run / "summary.json").write_text(json.dumps(summary, indent=2))
+    return run
