@@ -202,6 +202,10 @@ def fresh_net(cfg: TrainConfig, filters: int, conv_layers: int, dilations: str, 
                            filters=filters, layers=conv_layers, dilations=_dilations(dilations))
 
 
+_ARCHITECTURE = ("agents", "algorithm", "seed", "batteries", "filters", "hidden", "trunk", "conv_layers",
+                 "dilations", "mission_steps", "failure_probability", "eval_episodes", "eval_seed", "threads")
+
+
 def save_run(net: torch.nn.Module, run_dir: str, cfg: TrainConfig, fitting: dict, eval_r_mean: float,
              wall_s: float) -> Path:
     """Writes ``net``, fitted to a teacher's labels, as a run folder that
@@ -215,7 +219,9 @@ def save_run(net: torch.nn.Module, run_dir: str, cfg: TrainConfig, fitting: dict
     run = Path(run_dir)
     run.mkdir(parents=True, exist_ok=True)
     torch.save(net.state_dict(), run / "best.pt")
-    made = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("map_dir", "run_dir", "progress")}
+    # Only what made the net: the fit had no episodes, step sizes or ε of
+    # its own to record (``fitting`` holds how it was made).
+    made = {k: v for k, v in dataclasses.asdict(cfg).items() if k in _ARCHITECTURE}
     (run / "config.json").write_text(json.dumps({**dataclasses.asdict(cfg), "run_dir": str(run)}, indent=2))
     summary = {
         "algorithm": cfg.algorithm,
