@@ -21,7 +21,7 @@ import torch.nn.functional as F
 
 from . import _env
 from .nets import FieldQNet
-from .train import ACTIONS, TrainConfig, _dilations, make_net, random_legal
+from .train import ACTIONS, TrainConfig, _dilations, make_net, random_legal, run_identity
 
 
 @dataclass
@@ -224,11 +224,7 @@ def save_run(net: torch.nn.Module, run_dir: str, cfg: TrainConfig, fitting: dict
     made = {k: v for k, v in dataclasses.asdict(cfg).items() if k in _ARCHITECTURE}
     (run / "config.json").write_text(json.dumps({**dataclasses.asdict(cfg), "run_dir": str(run)}, indent=2))
     summary = {
-        "algorithm": cfg.algorithm,
-        "agents": cfg.agents,
-        "seed": cfg.seed,
-        "batteries": cfg.batteries,
-        "map": _env.map_info(cfg.map_dir)["name"],
+        **run_identity(cfg),
         "episodes": 0,
         "wall_time_s": round(wall_s, 1),
         "gradient_steps": 0,

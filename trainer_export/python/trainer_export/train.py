@@ -515,11 +515,7 @@ def train(cfg: TrainConfig) -> TrainResult:
     net.load_state_dict(best_state)
     torch.save(best_state, run / "best.pt")
     summary = {
-        "algorithm": cfg.algorithm,
-        "agents": cfg.agents,
-        "seed": cfg.seed,
-        "batteries": cfg.batteries,
-        "map": _env.map_info(cfg.map_dir)["name"],
+        **run_identity(cfg),
         **_counters(dict(episode=episode, wall_s=wall, gradient_steps=grad_steps, env_steps=env_steps,
                          network_updates=grad_steps * updates_per_step), before),
         "final_mean_reward": round(float(np.mean(recent[-100:])) if recent else 0.0, 4),
@@ -535,6 +531,14 @@ def train(cfg: TrainConfig) -> TrainResult:
     (run / "summary.json").write_text(json.dumps(summary, indent=2))
     plot_learning_curve(run)
     return TrainResult(net=net, summary=summary)
+
+
+def run_identity(cfg: TrainConfig) -> dict:
+    """What a run summary opens with, and what ``--init-from`` checks
+    against the run it continues: the algorithm, the fleet, the seed,
+    batteries and the map."""
+    return {"algorithm": cfg.algorithm, "agents": cfg.agents, "seed": cfg.seed, "batteries": cfg.batteries,
+            "map": _env.map_info(cfg.map_dir)["name"]}
 
 
 def _best_episode(evals: list[dict], best_eval: float, before: dict, prior: dict | None) -> int | None:
