@@ -47,12 +47,17 @@ def _config(ns: argparse.Namespace) -> TrainConfig:
     return TrainConfig(**{f.name: getattr(ns, f.name) for f in dataclasses.fields(TrainConfig)})
 
 
+def _run_config(run_dir: str) -> TrainConfig:
+    """The config a run was trained (or fitted) with, from its ``config.json``."""
+    return TrainConfig(**json.loads((Path(run_dir) / "config.json").read_text()))
+
+
 def _load_run(run_dir: str, episode: int | None = None) -> tuple[TrainConfig, torch.nn.Module, dict]:
     """A finished run's config, net and summary: its best net, or with
     ``episode`` the net it kept at that evaluation (``--keep-checkpoints``),
     the summary's counters then those of that point."""
     run = Path(run_dir)
-    cfg = TrainConfig(**json.loads((run / "config.json").read_text()))
+    cfg = _run_config(run_dir)
     info = _env.map_info(cfg.map_dir)
     net = make_net(cfg, (3, info["rows"], info["cols"]))
     summary = json.loads((run / "summary.json").read_text())
@@ -205,12 +210,13 @@ def main(argv: list[str] | None = None) -> int:
             if ns.run_out and (ns.step_plane or ns.field_planes):
                 raise ValueError("imitate: --run-out with --step-plane or --field-planes: expected neither (a "
                                  "net fed more planes is a diagnostic, never trained on or exported)")
-            cfg = TrainConfig(map_dir=map_dir, agents=agents, algorithm="ddql", mission_steps=steps, trunk="field",
-                              filters=ns.filters, conv_layers=ns.conv_layers, dilations=ns.dilations,
-                              threads=ns.threads, eval_episodes=ns.eval_episodes, eval_seed=ns.eval_seed)
-            if ns.from_playing:
-                cfg = dataclasses.replace(_load_run(ns.run_dir)[0], threads=ns.threads,
-                                          eval_episodes=ns.eval_episodes, eval_seed=ns.eval_seed)
+            evaluated = dict(threads=ns.threads, eval_episodes=ns.eval_episodes, eval_seed=ns.eval_seed)
+            if ns.from_playing:  # the copy keeps the playing net's trunk
+                cfg = dataclasses.replace(_run_config(ns.run_dir), **evaluated)
+            else:
+                cfg = TrainConfig(map_dir=map_dir, agents=agents, algorithm="ddql", mission_steps=steps,
+                                  trunk="field", filters=ns.filters, conv_layers=ns.conv_layers,
+                                  dilations=ns.dilations, **evaluated)
             start_s = time.monotonic()
             torch.set_num_threads(ns.threads)
             play = dict(threads=ns.threads, mission_steps=cfg.mission_steps)

@@ -219,10 +219,11 @@ def save_run(net: torch.nn.Module, run_dir: str, cfg: TrainConfig, fitting: dict
     run = Path(run_dir)
     run.mkdir(parents=True, exist_ok=True)
     torch.save(net.state_dict(), run / "best.pt")
+    written = dataclasses.asdict(dataclasses.replace(cfg, run_dir=str(run)))
+    (run / "config.json").write_text(json.dumps(written, indent=2))
     # Only what made the net: the fit had no episodes, step sizes or ε of
     # its own to record (``fitting`` holds how it was made).
-    made = {k: v for k, v in dataclasses.asdict(cfg).items() if k in _ARCHITECTURE}
-    (run / "config.json").write_text(json.dumps({**dataclasses.asdict(cfg), "run_dir": str(run)}, indent=2))
+    made = {k: v for k, v in written.items() if k in _ARCHITECTURE}
     summary = {
         **run_identity(cfg),
         "episodes": 0,
