@@ -202,8 +202,10 @@ def fresh_net(cfg: TrainConfig, filters: int, conv_layers: int, dilations: str, 
                            filters=filters, layers=conv_layers, dilations=_dilations(dilations))
 
 
-_ARCHITECTURE = ("agents", "algorithm", "seed", "batteries", "filters", "hidden", "trunk", "conv_layers",
-                 "dilations", "mission_steps", "failure_probability", "eval_episodes", "eval_seed", "threads")
+#: The config keys a fitted run's summary records: what made the net and
+#: what its recorded evaluation was made with.
+_MADE_BY = ("agents", "algorithm", "seed", "batteries", "filters", "hidden", "trunk", "conv_layers",
+            "dilations", "mission_steps", "failure_probability", "eval_episodes", "eval_seed", "threads")
 
 
 def save_run(net: torch.nn.Module, run_dir: str, cfg: TrainConfig, fitting: dict, eval_r_mean: float,
@@ -223,7 +225,7 @@ def save_run(net: torch.nn.Module, run_dir: str, cfg: TrainConfig, fitting: dict
     (run / "config.json").write_text(json.dumps(written, indent=2))
     # Only what made the net: the fit had no episodes, step sizes or ε of
     # its own to record (``fitting`` holds how it was made).
-    made = {k: v for k, v in written.items() if k in _ARCHITECTURE}
+    made = {k: v for k, v in written.items() if k in _MADE_BY}
     summary = {
         **run_identity(cfg),
         "episodes": 0,

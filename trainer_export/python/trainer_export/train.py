@@ -534,9 +534,10 @@ def train(cfg: TrainConfig) -> TrainResult:
 
 
 def run_identity(cfg: TrainConfig) -> dict:
-    """What a run summary opens with, and what ``--init-from`` checks
-    against the run it continues: the algorithm, the fleet, the seed,
-    batteries and the map."""
+    """What a run summary opens with: the algorithm, the fleet, the seed,
+    batteries and the map. ``--init-from`` holds the algorithm, the fleet
+    and batteries of the run it continues to this run's; the seed and the
+    map may differ."""
     return {"algorithm": cfg.algorithm, "agents": cfg.agents, "seed": cfg.seed, "batteries": cfg.batteries,
             "map": _env.map_info(cfg.map_dir)["name"]}
 
