@@ -15,8 +15,8 @@ use mavlink::dialects::ardupilotmega::{
 };
 use mavlink::{MavHeader, MavlinkReader, MavlinkVersion};
 use onboard::boat::autopilot::{ROVER_GUIDED, degrees_e7};
-use onboard::core::ports::Charge;
-use onboard::core::world::geo::GeoFrame;
+use onboard::no_heap::ports::Charge;
+use onboard::no_heap::world::geo::GeoFrame;
 use onboard::protocol::Cell;
 
 /// Where the simulated lake lies on Earth: the north-west corner of the

@@ -13,14 +13,14 @@
 
 use std::sync::Arc;
 
-use onboard::core::world::Map;
-use onboard::core::world::observation::View;
-use onboard::core::world::reward::mean_weighted_idleness;
+use onboard::no_heap::world::Map;
+use onboard::no_heap::world::observation::View;
+use onboard::no_heap::world::reward::mean_weighted_idleness;
 use protocol::Move;
 
 use crate::env::{ConfigError, Env, EnvConfig, episode_seed};
 use crate::policy::{PlannerPolicy, RolloutPolicy, SimPolicy};
-use onboard::core::world::step::StepOutcome;
+use onboard::no_heap::world::step::StepOutcome;
 
 /// Planes of [`BatchEnv::fields`]: idleness and importance.
 pub const FIELD_PLANES: usize = 2;
@@ -281,19 +281,19 @@ impl BatchEnv {
 impl BatchEnv {
     /// Turns per-boat scores (`[batch, agents, 8]`, e.g. a network's
     /// Q-values) into move codes `[batch, agents]` with the boats' one
-    /// conflict rule ([`onboard::core::baseline::deconflict`]).
+    /// conflict rule ([`onboard::no_heap::baseline::deconflict`]).
     pub fn decide(&self, scores: &[f32], out: &mut [i64]) -> Result<(), BatchError> {
         let n = self.agents();
         check("scores", self.len() * n * 8, scores.len())?;
         check("moves", self.len() * n, out.len())?;
-        let mut rows = [[0.0f32; 8]; onboard::core::capacity::MAX_BOATS];
-        let mut moves = [Move::Stay; onboard::core::capacity::MAX_BOATS];
+        let mut rows = [[0.0f32; 8]; onboard::no_heap::capacity::MAX_BOATS];
+        let mut moves = [Move::Stay; onboard::no_heap::capacity::MAX_BOATS];
         for (k, env) in self.envs.iter().enumerate() {
             for (i, row) in rows.iter_mut().enumerate().take(n) {
                 row.copy_from_slice(&scores[(k * n + i) * 8..(k * n + i + 1) * 8]);
             }
             let marks = env.marks();
-            onboard::core::baseline::deconflict(
+            onboard::no_heap::baseline::deconflict(
                 env.map(),
                 &marks[..n],
                 &rows[..n],
@@ -334,7 +334,7 @@ impl BatchEnv {
     ) -> Result<(), BatchError> {
         let n = self.agents();
         check("moves", self.len() * n, out.len())?;
-        let mut moves = [Move::Stay; onboard::core::capacity::MAX_BOATS];
+        let mut moves = [Move::Stay; onboard::no_heap::capacity::MAX_BOATS];
         for (k, env) in self.envs.iter().enumerate() {
             planner.reset(env, self.episode_seeds[k]);
             planner.act(env, &mut moves[..n]);
@@ -388,9 +388,9 @@ impl BatchEnv {
                 let mut values = value_chunks.as_mut().and_then(|c| c.next());
                 let offered = offered_chunks.as_mut().and_then(|c| c.next());
                 s.spawn(move || {
-                    let mut moves = [Move::Stay; onboard::core::capacity::MAX_BOATS];
-                    let mut offered_moves = [Move::Stay; onboard::core::capacity::MAX_BOATS];
-                    let mut rows = [[f32::NAN; 8]; onboard::core::capacity::MAX_BOATS];
+                    let mut moves = [Move::Stay; onboard::no_heap::capacity::MAX_BOATS];
+                    let mut offered_moves = [Move::Stay; onboard::no_heap::capacity::MAX_BOATS];
+                    let mut rows = [[f32::NAN; 8]; onboard::no_heap::capacity::MAX_BOATS];
                     for (k, (env, planner)) in envs.iter().zip(planners.iter_mut()).enumerate() {
                         planner.reset(env, seeds[k]);
                         let first = offered.map(|codes| {

@@ -5,8 +5,8 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use onboard::core::world::Map;
-use onboard::core::world::observation::View;
+use onboard::no_heap::world::Map;
+use onboard::no_heap::world::observation::View;
 use protocol::Move;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;

@@ -15,7 +15,7 @@ use protocol::lora::LoraParams;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-use onboard::core::capacity::MAX_BOATS;
+use onboard::no_heap::capacity::MAX_BOATS;
 
 /// One impairment of the channel. They compose: every one applies.
 #[derive(Debug, Clone, PartialEq)]

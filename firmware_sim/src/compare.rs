@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 
-use onboard::core::world::Map;
+use onboard::no_heap::world::Map;
 use serde::Serialize;
 
 use crate::env::{ConfigError, Env, EnvConfig, episode_seed};

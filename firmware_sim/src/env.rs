@@ -6,19 +6,19 @@
 //! one of the 8 moves (both draws are made for every live boat every step,
 //! so the random stream does not depend on the policy: all policies see
 //! the same failures for the same seed); then the core's rules
-//! (`onboard::core::world::step`: legality, collisions, reward, sampling,
+//! (`onboard::no_heap::world::step`: legality, collisions, reward, sampling,
 //! battery) play the executed moves. This module keeps the ground truth
 //! and the draws; it writes no rule of its own.
 
 use std::fmt;
 use std::sync::Arc;
 
-use onboard::core::capacity::MAX_BOATS;
-use onboard::core::world::observation::{
+use onboard::no_heap::capacity::MAX_BOATS;
+use onboard::no_heap::world::observation::{
     View, observation_len, paint_boats, paint_cell, write_background,
 };
-use onboard::core::world::step::{self, Boat, StepOutcome};
-use onboard::core::world::{BoatMark, Map, VisitState};
+use onboard::no_heap::world::step::{self, Boat, StepOutcome};
+use onboard::no_heap::world::{BoatMark, Map, VisitState};
 use protocol::{Cell, Move};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;

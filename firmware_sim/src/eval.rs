@@ -3,14 +3,14 @@
 
 use std::sync::Arc;
 
-use onboard::core::world::Map;
-use onboard::core::world::reward::mean_weighted_idleness;
+use onboard::no_heap::world::Map;
+use onboard::no_heap::world::reward::mean_weighted_idleness;
 use protocol::{Cell, Move};
 use serde::Serialize;
 
 use crate::env::{ConfigError, Env, EnvConfig, episode_seed};
 use crate::policy::SimPolicy;
-use onboard::core::world::step::CollisionKind;
+use onboard::no_heap::world::step::CollisionKind;
 
 /// One episode, summarised.
 #[derive(Debug, Clone, Serialize)]

@@ -14,8 +14,8 @@
 use std::path::{Path, PathBuf};
 
 use geo::{BoundingRect, Intersects, MultiPolygon, Point};
-use onboard::core::capacity::{MAX_CELLS, MAX_DEPLOY};
-use onboard::core::world::geo::{GeoFrame, GridPoint};
+use onboard::no_heap::capacity::{MAX_CELLS, MAX_DEPLOY};
+use onboard::no_heap::world::geo::{GeoFrame, GridPoint};
 use onboard::protocol::Cell;
 
 /// What to import, beyond the outline.

@@ -14,8 +14,8 @@ use std::time::Duration;
 
 use onboard::boat::config::{AutopilotToml, BoatToml, GeoToml, KeyHex, LinkToml, PilotToml};
 use onboard::boat::sim_link::{BoatMessage, HubMessage, HubPoll};
-use onboard::core::agent::Stats;
-use onboard::core::world::{BoatMark, Map};
+use onboard::no_heap::agent::Stats;
+use onboard::no_heap::world::{BoatMark, Map};
 use onboard::protocol::{Cell, Move};
 
 use crate::autopilot_sim::{SIM_ORIGIN, SimAutopilot};
@@ -70,7 +70,7 @@ struct Processes {
     restarted: bool,
     last: Vec<(Vec<Move>, Vec<BoatMark>)>,
     stats: Vec<Stats>,
-    timing: onboard::core::agent::Timing,
+    timing: onboard::no_heap::agent::Timing,
     autopilots: Vec<SimAutopilot>,
 }
 
@@ -378,7 +378,7 @@ pub fn run_processes(
     if loopback.mavlink {
         let frame = match map_geo {
             Some(g) => g,
-            None => onboard::core::world::geo::GeoFrame::new(
+            None => onboard::no_heap::world::geo::GeoFrame::new(
                 SIM_ORIGIN[0],
                 SIM_ORIGIN[1],
                 0.0,

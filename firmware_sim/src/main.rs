@@ -16,7 +16,7 @@ use firmware_sim::loopback::{Loopback, default_onboard, run_processes};
 use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
 use firmware_sim::sweep::{self, LossKind};
 use firmware_sim::{batteries, bench, eval, plot, policy, review};
-use onboard::core::planner::PlannerConfig;
+use onboard::no_heap::planner::PlannerConfig;
 
 #[derive(Parser)]
 #[command(
@@ -354,7 +354,9 @@ struct BenchArgs {
     json: bool,
 }
 
-fn load(world: &WorldArgs) -> Result<(Arc<onboard::core::world::Map>, String, EnvConfig), String> {
+fn load(
+    world: &WorldArgs,
+) -> Result<(Arc<onboard::no_heap::world::Map>, String, EnvConfig), String> {
     let file = firmware_sim::maps::load(&world.map).map_err(|e| e.to_string())?;
     let mut cfg = EnvConfig::paper(world.agents);
     cfg.batteries = world.battery;
@@ -472,7 +474,7 @@ fn run_bench(args: BenchArgs) -> Result<(), String> {
 
 fn rollout(args: RolloutArgs) -> Result<(), String> {
     use firmware_sim::env::{Env, episode_seed};
-    use onboard::core::world::observation::View;
+    use onboard::no_heap::world::observation::View;
     let (map, _, cfg) = load(&args.world)?;
     let per_boat = match args.view.as_str() {
         "shared" => false,
@@ -510,7 +512,7 @@ fn rollout(args: RolloutArgs) -> Result<(), String> {
 }
 
 /// The map of a mission (loaded once per command).
-fn fleet_map(fleet: &FleetArgs) -> Result<(Arc<onboard::core::world::Map>, String), String> {
+fn fleet_map(fleet: &FleetArgs) -> Result<(Arc<onboard::no_heap::world::Map>, String), String> {
     let file = firmware_sim::maps::load(&fleet.map).map_err(|e| e.to_string())?;
     Ok((Arc::from(file.map), file.name))
 }
@@ -551,7 +553,7 @@ fn mission_spec(fleet: &FleetArgs, channel: &str, seed: u64) -> Result<MissionSp
 
 fn run_any(
     fleet: &FleetArgs,
-    map: Arc<onboard::core::world::Map>,
+    map: Arc<onboard::no_heap::world::Map>,
     spec: &MissionSpec,
     workdir: Option<&std::path::Path>,
     restart: Option<(usize, u32)>,

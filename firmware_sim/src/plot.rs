@@ -5,8 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
-use onboard::core::world::Map;
-use onboard::core::world::observation::AGENT_COLOURS;
+use onboard::no_heap::world::Map;
+use onboard::no_heap::world::observation::AGENT_COLOURS;
 use plotters::prelude::*;
 use protocol::Cell;
 

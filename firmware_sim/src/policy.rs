@@ -1,10 +1,10 @@
 //! Policies the simulator can run: the core's baselines (lawn mower,
 //! greedy) and uniformly random legal moves.
 
-use onboard::core::baseline::{LawnMower, greedy_moves};
-use onboard::core::capacity::MAX_BOATS;
-use onboard::core::pilot::{Decision, FallbackKind, Lookahead, Pilot, Situation};
-use onboard::core::planner::{Plan, PlanRequest, Planner, PlannerConfig, Start};
+use onboard::no_heap::baseline::{LawnMower, greedy_moves};
+use onboard::no_heap::capacity::MAX_BOATS;
+use onboard::no_heap::pilot::{Decision, FallbackKind, Lookahead, Pilot, Situation};
+use onboard::no_heap::planner::{Plan, PlanRequest, Planner, PlannerConfig, Start};
 use protocol::Move;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -195,7 +195,7 @@ impl SimPolicy for RolloutPolicy {
     }
 }
 
-/// The boat's fleet planner (`onboard::core::planner`) on the ground
+/// The boat's fleet planner (`onboard::no_heap::planner`) on the ground
 /// truth's state: what a boat with a perfect view of the fleet decides.
 /// Seeded from the episode seed, so a run is reproducible.
 /// [`PlannerPolicy::carrying`]: a teacher that also offers the plan it
@@ -248,7 +248,7 @@ impl PlannerPolicy {
 
     /// [`SimPolicy::act`], with `first` (one move per boat, e.g. the
     /// network's joint move) offered as a warm start, as a boat's planner
-    /// offers its network's ([`onboard::core::pilot::Pilot::decide_ahead`]).
+    /// offers its network's ([`onboard::no_heap::pilot::Pilot::decide_ahead`]).
     pub fn act_offered(&mut self, env: &Env, first: Option<&[Move]>, out: &mut [Move]) {
         let start = start(env);
         let steps_left = env.config().mission_steps.saturating_sub(env.t());
@@ -367,7 +367,7 @@ pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
 }
 
 /// An exported model run by tract on the boat's own code path
-/// ([`onboard::core::pilot::Pilot`]): the observation its layout asks for (one
+/// ([`onboard::no_heap::pilot::Pilot`]): the observation its layout asks for (one
 /// shared image or one ego image per boat), the network's Q-values, then
 /// the boats' conflict rule. [`ModelPolicy::with_planner`]: the boat's
 /// fleet planner decides, the network's move its second warm start.

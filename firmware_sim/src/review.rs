@@ -15,10 +15,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use onboard::boat::event_log::{self, End, Record, Start, StepRecord};
-use onboard::core::agent::{DecisionSource as D, Event, Rejected};
-use onboard::core::world::reward::{COLLISION_PENALTY, mean_weighted_idleness};
-use onboard::core::world::step::{self, Boat};
-use onboard::core::world::{Map, VisitState};
+use onboard::no_heap::agent::{DecisionSource as D, Event, Rejected};
+use onboard::no_heap::world::reward::{COLLISION_PENALTY, mean_weighted_idleness};
+use onboard::no_heap::world::step::{self, Boat};
+use onboard::no_heap::world::{Map, VisitState};
 use onboard::protocol::{Cell, Move};
 use serde::Serialize;
 

@@ -8,7 +8,7 @@ mod common;
 use firmware_sim::batteries::{self, BatteryPoint};
 use firmware_sim::channel::ChannelSpec;
 use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
-use onboard::core::pilot::FallbackKind;
+use onboard::no_heap::pilot::FallbackKind;
 
 fn greedy_mission(channel: &str, seed: u64, on: bool) -> Result<MissionReport, String> {
     let mut spec = MissionSpec::new(2, PolicySpec::Baseline(FallbackKind::Greedy), seed);

@@ -276,9 +276,9 @@ fn sample_points_give_importance_in_0_1_and_deploy_points_snap_to_water() {
 /// MultiPolygon.
 fn ypacarai_outline(origin: (f64, f64)) -> String {
     let text = include_str!("fixtures/ypacarai_240x160_mask.txt");
-    let frame = onboard::core::world::geo::GeoFrame::new(origin.0, origin.1, 0.0, 66.0).unwrap();
+    let frame = onboard::no_heap::world::geo::GeoFrame::new(origin.0, origin.1, 0.0, 66.0).unwrap();
     let corner = |r: usize, c: usize| {
-        let (lat, lon) = frame.to_lat_lon(onboard::core::world::geo::GridPoint {
+        let (lat, lon) = frame.to_lat_lon(onboard::no_heap::world::geo::GridPoint {
             row: r as f64,
             col: c as f64,
         });

@@ -9,8 +9,8 @@ use std::path::Path;
 
 use firmware_sim::channel::ChannelSpec;
 use firmware_sim::mission::{MissionSpec, PolicySpec, run_centralized, run_inprocess};
-use onboard::core::pilot::FallbackKind;
-use onboard::core::planner::PlannerConfig;
+use onboard::no_heap::pilot::FallbackKind;
+use onboard::no_heap::planner::PlannerConfig;
 
 use common::map14;
 

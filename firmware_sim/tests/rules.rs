@@ -6,9 +6,9 @@ use std::sync::Arc;
 
 use firmware_sim::batch::{BatchEnv, BatchView};
 use firmware_sim::env::{Charges, ConfigError, Deploy, Env, EnvConfig, episode_seed};
-use onboard::core::world::Map;
-use onboard::core::world::observation::View;
-use onboard::core::world::step::CollisionKind;
+use onboard::no_heap::world::Map;
+use onboard::no_heap::world::observation::View;
+use onboard::no_heap::world::step::CollisionKind;
 use protocol::{Cell, Move};
 
 /// A 7×7 grid: land border, 5×5 water inside with importance 0.1·(row+col)/…
@@ -485,7 +485,7 @@ fn batch_decide_applies_the_core_conflict_rule_to_each_env() {
             })
             .collect();
         let mut want = [Move::Stay; 3];
-        onboard::core::baseline::deconflict(&map, &env.marks()[..3], &rows, &mut want);
+        onboard::no_heap::baseline::deconflict(&map, &env.marks()[..3], &rows, &mut want);
         let got: Vec<Move> = codes[k * 3..(k + 1) * 3]
             .iter()
             .map(|&c| Move::from_code(c as u8).unwrap())
@@ -560,7 +560,7 @@ fn the_batch_fields_are_idleness_and_importance_apart() {
 /// every view, fleet size, battery setting and map size.
 #[test]
 fn the_kept_image_is_the_image_painted_from_scratch() {
-    use onboard::core::world::observation::write_observation;
+    use onboard::no_heap::world::observation::write_observation;
     let maps = [
         common::map14(),
         Arc::from(

@@ -8,7 +8,7 @@ mod common;
 use firmware_sim::channel::{ChannelSpec, Impairment};
 use firmware_sim::mission::{self, MissionSpec, PolicySpec};
 use firmware_sim::sweep::{self, BURST_LEAVE, LossKind};
-use onboard::core::pilot::FallbackKind;
+use onboard::no_heap::pilot::FallbackKind;
 
 #[test]
 fn each_loss_is_the_channel_it_names() {

@@ -17,10 +17,12 @@ use std::time::{Duration, Instant};
 use onboard::boat::map_file;
 use onboard::boat::model::{Expectations, TractPolicy};
 use onboard::boat::ort_runtime::OrtPolicy;
-use onboard::core::baseline::deconflict;
-use onboard::core::pilot::{Decision, FallbackKind, Pilot, Situation, write_network_observation};
-use onboard::core::policy::Policy;
-use onboard::core::world::{BoatMark, Map, VisitState};
+use onboard::no_heap::baseline::deconflict;
+use onboard::no_heap::pilot::{
+    Decision, FallbackKind, Pilot, Situation, write_network_observation,
+};
+use onboard::no_heap::policy::Policy;
+use onboard::no_heap::world::{BoatMark, Map, VisitState};
 use onboard::protocol::Move;
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 

@@ -16,7 +16,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 
-pub mod core;
+pub mod no_heap;
 
 #[cfg(feature = "std")]
 pub mod boat;

@@ -11,12 +11,12 @@ use std::convert::Infallible;
 use std::sync::Arc;
 
 use onboard::boat::model::TractPolicy;
-use onboard::core::agent::{Agent, AgentConfig, ConfigError, Event, HelloField, Timing};
-use onboard::core::fleet::ViewConfig;
-use onboard::core::pilot::{FallbackKind, Pilot};
-use onboard::core::planner::PlannerConfig;
-use onboard::core::ports::{Charge, ErrorKind, ErrorType, Radio, Vessel};
-use onboard::core::world::Map;
+use onboard::no_heap::agent::{Agent, AgentConfig, ConfigError, Event, HelloField, Timing};
+use onboard::no_heap::fleet::ViewConfig;
+use onboard::no_heap::pilot::{FallbackKind, Pilot};
+use onboard::no_heap::planner::PlannerConfig;
+use onboard::no_heap::ports::{Charge, ErrorKind, ErrorType, Radio, Vessel};
+use onboard::no_heap::world::Map;
 use onboard::protocol::{Cell, FleetKey, MAX_FRAME_LEN, RadioHealth};
 
 /// Every frame sent is heard by the other agent at once, except that

@@ -16,8 +16,8 @@ use onboard::boat::autopilot::{
     AutopilotEvent, AutopilotSettings, AutopilotState, ChargeSource, Helm, MavlinkVessel,
     ROVER_GUIDED, SETTLE_HEARTBEATS, degrees_e7, position_only,
 };
-use onboard::core::ports::{Charge, Vessel};
-use onboard::core::world::geo::GeoFrame;
+use onboard::no_heap::ports::{Charge, Vessel};
+use onboard::no_heap::world::geo::GeoFrame;
 use onboard::protocol::Cell;
 
 const AP: MavHeader = MavHeader {
@@ -226,7 +226,7 @@ fn gnss_noise_at_a_border_does_not_flip_the_cell_and_off_map_is_no_fix() {
     s.update(0);
     assert_eq!(s.position(0), Some(Cell::new(3, 4)));
     // 10 m past the eastern border (band 20 m): still (3, 4).
-    let (lat, lon) = f.to_lat_lon(onboard::core::world::geo::GridPoint {
+    let (lat, lon) = f.to_lat_lon(onboard::no_heap::world::geo::GridPoint {
         row: 3.5,
         col: 5.0 + 10.0 / 1100.0,
     });
@@ -235,7 +235,7 @@ fn gnss_noise_at_a_border_does_not_flip_the_cell_and_off_map_is_no_fix() {
     }
     assert_eq!(s.position(1), Some(Cell::new(3, 4)));
     // 30 m past it: (3, 5).
-    let (lat, lon) = f.to_lat_lon(onboard::core::world::geo::GridPoint {
+    let (lat, lon) = f.to_lat_lon(onboard::no_heap::world::geo::GridPoint {
         row: 3.5,
         col: 5.0 + 30.0 / 1100.0,
     });
@@ -856,8 +856,8 @@ fn operator_lines_go_once_a_second_wait_for_the_autopilot_and_repeat_at_most_eve
 
 #[test]
 fn every_operator_line_fits_a_statustext() {
-    use onboard::core::agent::{Event, HelloField};
-    use onboard::core::ports::ErrorKind;
+    use onboard::no_heap::agent::{Event, HelloField};
+    use onboard::no_heap::ports::ErrorKind;
     use onboard::protocol::RadioHealth;
     // MAVLink's STATUSTEXT carries 50 characters; the longest ids.
     let c = Cell::new(99, 99);

@@ -3,7 +3,7 @@
 //! error naming it; another format is refused.
 
 use onboard::boat::event_log::{self, End, EventLog, FORMAT, Record, Start, StepRecord};
-use onboard::core::agent::{DecisionSource, Event, Rejected, Stats};
+use onboard::no_heap::agent::{DecisionSource, Event, Rejected, Stats};
 
 fn start() -> Start {
     Start {

@@ -4,9 +4,9 @@
 
 mod common;
 
-use onboard::core::capacity::MAX_CELLS;
-use onboard::core::fleet::{FleetView, PeerStatus, ViewConfig};
-use onboard::core::world::{BoatMark, Map, VisitState};
+use onboard::no_heap::capacity::MAX_CELLS;
+use onboard::no_heap::fleet::{FleetView, PeerStatus, ViewConfig};
+use onboard::no_heap::world::{BoatMark, Map, VisitState};
 use onboard::protocol::{Cell, HISTORY_LEN, Health, Move, RadioHealth, Report, Trace};
 
 use common::map14;

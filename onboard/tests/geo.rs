@@ -1,7 +1,7 @@
 //! Georeferencing: cell ↔ latitude/longitude, and the tolerance band that
 //! keeps GNSS noise from flipping a boat between cells.
 
-use onboard::core::world::geo::{CellTracker, GeoFrame, GridPoint};
+use onboard::no_heap::world::geo::{CellTracker, GeoFrame, GridPoint};
 use onboard::protocol::Cell;
 
 /// Roughly Lake Ypacaraí's latitude; the numbers are a test frame, not a survey.

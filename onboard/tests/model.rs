@@ -9,7 +9,7 @@ use std::process::Command;
 use onboard::boat::golden::{Golden, GoldenError};
 use onboard::boat::map_file;
 use onboard::boat::model::{Expectations, ModelError, TractPolicy};
-use onboard::core::policy::Policy;
+use onboard::no_heap::policy::Policy;
 
 fn models() -> Vec<PathBuf> {
     let dir = common::models_dir();
@@ -147,7 +147,8 @@ fn a_model_for_another_map_or_fleet_is_refused_by_name() {
     let changed = importance.replacen("5.000000000000000000e-01", "6.000000000000000000e-01", 1);
     assert_ne!(changed, importance);
     let other =
-        onboard::core::world::Map::from_csv(&mask, &changed, map14.deploy_cells(), 1100.0).unwrap();
+        onboard::no_heap::world::Map::from_csv(&mask, &changed, map14.deploy_cells(), 1100.0)
+            .unwrap();
     let e = TractPolicy::load(
         &m,
         Some(Expectations {

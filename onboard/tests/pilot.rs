@@ -7,11 +7,11 @@ mod common;
 use std::path::PathBuf;
 
 use onboard::boat::model::{Expectations, ModelError, TractPolicy, load_pilot};
-use onboard::core::baseline::{LawnMower, deconflict, greedy_moves};
-use onboard::core::pilot::{Decision, FallbackKind, Pilot, PilotError, Situation};
-use onboard::core::policy::{Policy, QRow};
-use onboard::core::world::observation::{View, observation_len, write_observation};
-use onboard::core::world::{BoatMark, Map, VisitState};
+use onboard::no_heap::baseline::{LawnMower, deconflict, greedy_moves};
+use onboard::no_heap::pilot::{Decision, FallbackKind, Pilot, PilotError, Situation};
+use onboard::no_heap::policy::{Policy, QRow};
+use onboard::no_heap::world::observation::{View, observation_len, write_observation};
+use onboard::no_heap::world::{BoatMark, Map, VisitState};
 use onboard::protocol::{Cell, Move};
 
 fn model(name: &str) -> PathBuf {

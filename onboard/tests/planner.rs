@@ -11,14 +11,14 @@
 
 mod common;
 
-use onboard::core::baseline::greedy_moves;
-use onboard::core::capacity::{MAX_BOATS, MAX_CELLS};
-use onboard::core::planner::{
+use onboard::no_heap::baseline::greedy_moves;
+use onboard::no_heap::capacity::{MAX_BOATS, MAX_CELLS};
+use onboard::no_heap::planner::{
     FirstStepMask, Plan, PlanRequest, Planner, PlannerConfig, Start, Tail, WarmStart, play,
     play_discounted,
 };
-use onboard::core::world::step::{Boat, marks};
-use onboard::core::world::{Map, VisitState};
+use onboard::no_heap::world::step::{Boat, marks};
+use onboard::no_heap::world::{Map, VisitState};
 use onboard::protocol::{Cell, Move};
 
 /// A 3×7 grid whose only water is row 1, columns 1..=5, with these
@@ -140,7 +140,7 @@ fn plan(
     steps_left: u32,
     mask: Option<FirstStepMask<'_>>,
     out_of_time: bool,
-) -> (Vec<Move>, onboard::core::planner::PlanReport) {
+) -> (Vec<Move>, onboard::no_heap::planner::PlanReport) {
     plan_offered(
         planner,
         map,
@@ -165,7 +165,7 @@ fn plan_offered(
     first: Option<&[Move]>,
     carried: Option<&Plan>,
     out_of_time: bool,
-) -> (Vec<Move>, onboard::core::planner::PlanReport) {
+) -> (Vec<Move>, onboard::no_heap::planner::PlanReport) {
     let start = Start {
         map,
         visits,

@@ -3,8 +3,8 @@
 
 use std::collections::VecDeque;
 
-use onboard::core::ports::{Error as _, ErrorKind, Radio};
-use onboard::core::radio::{DutyCycle, UartError, UartModem};
+use onboard::no_heap::ports::{Error as _, ErrorKind, Radio};
+use onboard::no_heap::radio::{DutyCycle, UartError, UartModem};
 use onboard::protocol::MAX_FRAME_LEN;
 use onboard::protocol::lora::LoraParams;
 

@@ -15,7 +15,7 @@ use mavlink::MavConnection;
 use mavlink::dialects::ardupilotmega::MavMessage;
 use onboard::boat::autopilot::{ROVER_GUIDED, degrees_e7};
 use onboard::boat::map_file;
-use onboard::core::world::geo::GeoFrame;
+use onboard::no_heap::world::geo::GeoFrame;
 use onboard::protocol::{
     FleetKey, Hello, MAX_FRAME_LEN, Message, PROTOCOL_VERSION, Receiver, Transmitter, serial,
 };
@@ -268,7 +268,7 @@ origin = [{}, {}]
     assert!(records.iter().any(|r| matches!(
         r,
         Record::Agent {
-            event: onboard::core::agent::Event::HelloMismatch { peer: 1, .. },
+            event: onboard::no_heap::agent::Event::HelloMismatch { peer: 1, .. },
             ..
         }
     )));

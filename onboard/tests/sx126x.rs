@@ -5,9 +5,9 @@
 use embedded_hal_mock::eh1::delay::NoopDelay;
 use embedded_hal_mock::eh1::digital::{Mock as Pin, State, Transaction as PinT};
 use embedded_hal_mock::eh1::spi::{Mock as Spi, Transaction as SpiT};
-use onboard::core::ports::{Error as _, ErrorKind, Radio};
-use onboard::core::radio::RadioSettings;
-use onboard::core::radio::sx126x::{
+use onboard::no_heap::ports::{Error as _, ErrorKind, Radio};
+use onboard::no_heap::radio::RadioSettings;
+use onboard::no_heap::radio::sx126x::{
     BUSY_TIMEOUT_US, REINIT_EVERY_MS, Sx126x, Sx126xError, frequency_register,
 };
 use onboard::protocol::MAX_FRAME_LEN;

@@ -4,16 +4,16 @@
 mod common;
 
 use onboard::boat::map_file;
-use onboard::core::baseline::{LawnMower, deconflict, greedy_moves};
-use onboard::core::world::map::GridKind;
-use onboard::core::world::observation::{
+use onboard::no_heap::baseline::{LawnMower, deconflict, greedy_moves};
+use onboard::no_heap::world::map::GridKind;
+use onboard::no_heap::world::observation::{
     AGENT_COLOURS, DEAD_COLOUR, LAND_COLOUR, OTHER_BOAT_COLOUR, SHARED_ENCODING, View,
     observation_len, write_observation,
 };
-use onboard::core::world::path::{distances_to, first_step};
-use onboard::core::world::reward::{arrival_reward, mean_weighted_idleness, travel_reward};
-use onboard::core::world::visits::DEPLETION_VISITS;
-use onboard::core::world::{BoatMark, Map, MapError, VisitState};
+use onboard::no_heap::world::path::{distances_to, first_step};
+use onboard::no_heap::world::reward::{arrival_reward, mean_weighted_idleness, travel_reward};
+use onboard::no_heap::world::visits::DEPLETION_VISITS;
+use onboard::no_heap::world::{BoatMark, Map, MapError, VisitState};
 use protocol::{Cell, Move};
 
 use common::map14;
@@ -439,7 +439,7 @@ mod paths_and_baselines {
     #[test]
     fn path_goes_around_land() {
         let map = small();
-        let mut dist = [0u16; onboard::core::capacity::MAX_CELLS];
+        let mut dist = [0u16; onboard::no_heap::capacity::MAX_CELLS];
         distances_to(&map, Cell::new(2, 1), &mut dist);
         // (1,3) → (2,1): (1,3)→(1,2)→(2,1) is 2 steps (diagonal past the land cell).
         assert_eq!(dist[map.index(Cell::new(1, 3)).unwrap()], 2);

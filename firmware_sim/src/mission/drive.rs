@@ -2,8 +2,8 @@
 //! ground truth stepping the boats' commands at each step's end. A runner
 //! is a [`Fleet`]: agents in this process, or `onboard` processes.
 
-use onboard::core::agent::Stats;
-use onboard::core::world::BoatMark;
+use onboard::no_heap::agent::Stats;
+use onboard::no_heap::world::BoatMark;
 use onboard::protocol::{Cell, Move};
 
 use super::report::Recorder;

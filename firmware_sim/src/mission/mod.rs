@@ -19,11 +19,11 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use onboard::boat::model::{Expectations, TractPolicy};
-use onboard::core::agent::{Agent, AgentConfig, Stats, Timing};
-use onboard::core::fleet::ViewConfig;
-use onboard::core::pilot::{FallbackKind, Pilot};
-use onboard::core::planner::PlannerConfig;
-use onboard::core::world::{BoatMark, Map};
+use onboard::no_heap::agent::{Agent, AgentConfig, Stats, Timing};
+use onboard::no_heap::fleet::ViewConfig;
+use onboard::no_heap::pilot::{FallbackKind, Pilot};
+use onboard::no_heap::planner::PlannerConfig;
+use onboard::no_heap::world::{BoatMark, Map};
 use onboard::protocol::{Cell, FleetKey, Move};
 
 use crate::channel::{Channel, ChannelSpec};
@@ -207,7 +207,7 @@ impl Fleet for InProcess {
 pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport, String> {
     let env = mission_env(map.clone(), spec)?;
     let n = spec.agents;
-    let launch: heapless::Vec<Cell, { onboard::core::capacity::MAX_BOATS }> =
+    let launch: heapless::Vec<Cell, { onboard::no_heap::capacity::MAX_BOATS }> =
         env.boats().iter().map(|b| b.cell).collect();
     // One load and plan for the fleet; each boat gets its own session.
     let (pilot, model_fingerprint, error) = pilot_for(spec, &map);

@@ -4,8 +4,8 @@
 
 use std::fmt::Write as _;
 
-use onboard::core::agent::Stats;
-use onboard::core::world::reward::mean_weighted_idleness;
+use onboard::no_heap::agent::Stats;
+use onboard::no_heap::world::reward::mean_weighted_idleness;
 use onboard::protocol::{Cell, Move};
 use serde::Serialize;
 

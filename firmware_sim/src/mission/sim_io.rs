@@ -4,7 +4,7 @@
 
 use std::convert::Infallible;
 
-use onboard::core::ports::{Charge, ErrorType, Radio, Vessel};
+use onboard::no_heap::ports::{Charge, ErrorType, Radio, Vessel};
 use onboard::protocol::{Cell, MAX_FRAME_LEN};
 
 use crate::channel::Channel;

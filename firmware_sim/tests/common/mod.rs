@@ -4,7 +4,7 @@
 
 use std::sync::Arc;
 
-use onboard::core::world::Map;
+use onboard::no_heap::world::Map;
 
 /// A shipped map by name.
 pub fn load_map(name: &str) -> Arc<Map> {

@@ -10,11 +10,11 @@
 use std::convert::Infallible;
 
 use libfuzzer_sys::fuzz_target;
-use onboard::core::agent::{Agent, AgentConfig, Timing};
-use onboard::core::fleet::ViewConfig;
-use onboard::core::pilot::{FallbackKind, Pilot};
-use onboard::core::policy::{Policy, QRow};
-use onboard::core::ports::{Charge, ErrorType, Radio, Vessel};
+use onboard::no_heap::agent::{Agent, AgentConfig, Timing};
+use onboard::no_heap::fleet::ViewConfig;
+use onboard::no_heap::pilot::{FallbackKind, Pilot};
+use onboard::no_heap::policy::{Policy, QRow};
+use onboard::no_heap::ports::{Charge, ErrorType, Radio, Vessel};
 use onboard::protocol::{Cell, FleetKey, MAX_FRAME_LEN, Message, Transmitter};
 
 const KEY: FleetKey = FleetKey([7; 16]);

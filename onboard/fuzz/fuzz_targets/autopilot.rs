@@ -10,7 +10,7 @@ use libfuzzer_sys::fuzz_target;
 use mavlink::dialects::ardupilotmega::MavMessage;
 use mavlink::{MavHeader, MavlinkReader, MavlinkVersion, Message};
 use onboard::boat::autopilot::{AutopilotSettings, AutopilotState};
-use onboard::core::world::geo::GeoFrame;
+use onboard::no_heap::world::geo::GeoFrame;
 
 /// The message ids the boat reads, and one it does not.
 const IDS: [u32; 7] = [0, 1, 33, 147, 24, 87, 30];

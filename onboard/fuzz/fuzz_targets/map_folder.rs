@@ -5,7 +5,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use onboard::core::capacity::MAX_CELLS;
+use onboard::no_heap::capacity::MAX_CELLS;
 use std::path::Path;
 
 fuzz_target!(|data: &[u8]| {

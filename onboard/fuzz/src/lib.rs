@@ -3,7 +3,7 @@
 
 use std::sync::OnceLock;
 
-use onboard::core::world::Map;
+use onboard::no_heap::world::Map;
 use onboard::protocol::Cell;
 
 pub const MASK: &str = include_str!("../../../maps/ypacarai_14x10/mask.csv");

@@ -11,13 +11,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::boat::autopilot::{AutopilotSettings, ChargeSource};
 use crate::boat::toml_input::{exactly_two, named, pairs};
-use crate::core::agent::Timing;
-use crate::core::capacity::MAX_BOATS;
-use crate::core::fleet::ViewConfig;
-use crate::core::pilot::FallbackKind;
-use crate::core::planner::{MAX_HORIZON, PlannerConfig};
-use crate::core::radio::RadioSettings;
-use crate::core::world::geo::GeoFrame;
+use crate::no_heap::agent::Timing;
+use crate::no_heap::capacity::MAX_BOATS;
+use crate::no_heap::fleet::ViewConfig;
+use crate::no_heap::pilot::FallbackKind;
+use crate::no_heap::planner::{MAX_HORIZON, PlannerConfig};
+use crate::no_heap::radio::RadioSettings;
+use crate::no_heap::world::geo::GeoFrame;
 
 /// The fleet key as written: 32 hex digits. Never printed (its `Debug`
 /// is redacted, like [`FleetKey`]'s).

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::core::agent::{DecisionSource, Event, Rejected, Stats};
+use crate::no_heap::agent::{DecisionSource, Event, Rejected, Stats};
 
 /// The format of the records; a reader refuses another.
 pub const FORMAT: u32 = 1;

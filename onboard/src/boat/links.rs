@@ -11,9 +11,9 @@ use linux_embedded_hal::{CdevPin, Delay, SpidevDevice};
 use protocol::MAX_FRAME_LEN;
 use serialport::SerialPort;
 
-use crate::core::ports::{self, ErrorKind, ErrorType, Radio};
-use crate::core::radio::sx126x::Sx126x;
-use crate::core::radio::{DutyCycle, RadioSettings, UartModem};
+use crate::no_heap::ports::{self, ErrorKind, ErrorType, Radio};
+use crate::no_heap::radio::sx126x::Sx126x;
+use crate::no_heap::radio::{DutyCycle, RadioSettings, UartModem};
 
 /// Frames as UDP datagrams to a fixed set of peers.
 pub struct UdpRadio {

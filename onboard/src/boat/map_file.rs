@@ -8,7 +8,7 @@ use protocol::Cell;
 use serde::Deserialize;
 
 use crate::boat::toml_input::{exactly_two, named, pairs};
-use crate::core::world::{Map, MapError};
+use crate::no_heap::world::{Map, MapError};
 
 /// A loaded map and the name it was given.
 #[derive(Debug, Clone)]
@@ -17,7 +17,7 @@ pub struct MapFile {
     pub dir: PathBuf,
     pub map: Box<Map>,
     /// Where the grid lies on Earth (`[geo]` of `map.toml`), if surveyed.
-    pub geo: Option<crate::core::world::geo::GeoFrame>,
+    pub geo: Option<crate::no_heap::world::geo::GeoFrame>,
 }
 
 /// Why a map folder could not be loaded.
@@ -133,7 +133,7 @@ fn build(
     let geo = match &config.geo {
         None => None,
         Some(g) => Some(
-            crate::core::world::geo::GeoFrame::new(
+            crate::no_heap::world::geo::GeoFrame::new(
                 g.origin[0],
                 g.origin[1],
                 g.rotation_deg,

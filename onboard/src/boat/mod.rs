@@ -1,5 +1,5 @@
 //! The boat's std parts: what a Linux boat (a Raspberry Pi) adds to the
-//! [`core`](crate::core).
+//! [`no_heap`](crate::no_heap).
 //!
 //! May use: `std`, files, sockets, threads, the heap, and the crates of the
 //! features below. May not: define rules the simulator or the core must
@@ -14,7 +14,7 @@
 //! | [`event_log`] | `std` | the boat's event log (JSON lines), written and read back |
 //! | [`model`] | `tract` | the exported network under tract |
 //! | [`ort_runtime`] | `ort` | ONNX Runtime, the reference runtime of `verify-model` |
-//! | [`autopilot`] | `mavlink` | MAVLink 2 to ArduPilot: the boat's [`Vessel`](crate::core::ports::Vessel) |
+//! | [`autopilot`] | `mavlink` | MAVLink 2 to ArduPilot: the boat's [`Vessel`](crate::no_heap::ports::Vessel) |
 //! | [`links`] | `linux-hal` | UDP, a serial LoRa modem, an SX126x on spidev + GPIO |
 //! | [`sim_link`] | `sim-hub` | the simulator hub's datagrams (loopback missions only) |
 

@@ -12,10 +12,10 @@ use sha2::{Digest, Sha256};
 use tract_onnx::prelude::*;
 use tract_onnx::tract_hir::infer::Factoid;
 
-use crate::core::pilot::{FallbackKind, Pilot};
-use crate::core::policy::{Policy, QRow};
-use crate::core::world::Map;
-use crate::core::world::observation::{CHANNELS, EGO_ENCODING, SHARED_ENCODING};
+use crate::no_heap::pilot::{FallbackKind, Pilot};
+use crate::no_heap::policy::{Policy, QRow};
+use crate::no_heap::world::Map;
+use crate::no_heap::world::observation::{CHANNELS, EGO_ENCODING, SHARED_ENCODING};
 
 /// The contract version this build runs.
 pub const CONTRACT_VERSION: u32 = 1;
@@ -346,17 +346,17 @@ pub fn inspect(
             });
         }
     }
-    if rows * cols > crate::core::capacity::MAX_CELLS {
+    if rows * cols > crate::no_heap::capacity::MAX_CELLS {
         return Err(ModelError::BadValue {
             key: "grid_rows",
             value: format!(
                 "{rows} × grid_cols {cols}, above the core's {} cells",
-                crate::core::capacity::MAX_CELLS
+                crate::no_heap::capacity::MAX_CELLS
             ),
         });
     }
     let agents: usize = number(&props, "agents")?;
-    if agents == 0 || agents > crate::core::capacity::MAX_BOATS {
+    if agents == 0 || agents > crate::no_heap::capacity::MAX_BOATS {
         return Err(ModelError::BadValue {
             key: "agents",
             value: agents.to_string(),

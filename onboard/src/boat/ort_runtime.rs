@@ -14,7 +14,7 @@ use ort::session::builder::GraphOptimizationLevel;
 use ort::value::TensorRef;
 
 use crate::boat::model::{ModelError, ModelInfo};
-use crate::core::policy::{Policy, QRow};
+use crate::no_heap::policy::{Policy, QRow};
 
 /// The environment variable naming the ONNX Runtime shared library.
 pub const DYLIB_ENV: &str = "ORT_DYLIB_PATH";

@@ -60,5 +60,5 @@ pub struct BoatReply {
     pub marks: Vec<(u8, u8, bool)>,
     /// Events of this poll (their Debug form).
     pub events: Vec<String>,
-    pub stats: crate::core::agent::Stats,
+    pub stats: crate::no_heap::agent::Stats,
 }

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use onboard::boat::map_file;
-use onboard::core::world::Map;
+use onboard::no_heap::world::Map;
 
 /// The maps shipped in this repository.
 pub fn maps_dir() -> PathBuf {

@@ -10,9 +10,11 @@ use firmware_sim::env::{Charges, EnvConfig, episode_seed};
 use firmware_sim::policy::PlannerPolicy;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3};
 use onboard::boat::map_file;
-use onboard::core::planner::PlannerConfig;
-use onboard::core::world::Map;
-use onboard::core::world::observation::{AGENT_COLOURS, CHANNELS, EGO_ENCODING, SHARED_ENCODING};
+use onboard::no_heap::planner::PlannerConfig;
+use onboard::no_heap::world::Map;
+use onboard::no_heap::world::observation::{
+    AGENT_COLOURS, CHANNELS, EGO_ENCODING, SHARED_ENCODING,
+};
 use protocol::Move;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;

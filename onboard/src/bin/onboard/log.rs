@@ -12,9 +12,9 @@ use mavlink::dialects::ardupilotmega::MavSeverity;
 use onboard::boat::autopilot::operator::{agent_notice, autopilot_notice};
 use onboard::boat::autopilot::{Helm, MavlinkVessel};
 use onboard::boat::event_log::{End, EventLog, Record, Start, StepRecord};
-use onboard::core::agent::{Event, Stats};
-use onboard::core::fleet::PeerStatus;
-use onboard::core::world::Map;
+use onboard::no_heap::agent::{Event, Stats};
+use onboard::no_heap::fleet::PeerStatus;
+use onboard::no_heap::world::Map;
 use onboard::protocol::{Cell, Move};
 
 use super::BoatAgent;

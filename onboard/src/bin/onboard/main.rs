@@ -1,5 +1,5 @@
 //! The `onboard` binary (feature `boat`): a thin clap front end over the
-//! library. May use everything of `onboard::core` and `onboard::boat`, and
+//! library. May use everything of `onboard::no_heap` and `onboard::boat`, and
 //! `clap`; holds no rule of its own.
 //!
 //! Each subcommand turns its flags into validated values, does its work and
@@ -20,10 +20,10 @@ use clap::{Parser, Subcommand};
 
 /// The agent as the binary runs it: the network under tract (or its
 /// fallback), a heap scratch buffer, a shared map.
-type BoatAgent = onboard::core::agent::Agent<
+type BoatAgent = onboard::no_heap::agent::Agent<
     onboard::boat::model::TractPolicy,
     Vec<f32>,
-    std::sync::Arc<onboard::core::world::Map>,
+    std::sync::Arc<onboard::no_heap::world::Map>,
 >;
 
 #[derive(Parser)]

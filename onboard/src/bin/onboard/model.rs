@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use onboard::boat::golden::Golden;
 use onboard::boat::model::TractPolicy;
-use onboard::core::policy::{Policy, QRow};
+use onboard::no_heap::policy::{Policy, QRow};
 
 /// The named tolerances of the equivalence check (`docs/model-contract.md`),
 /// in numpy's `allclose` form: a Q-value `a` matches the reference `b`

@@ -17,10 +17,10 @@ use onboard::boat::epoch;
 use onboard::boat::event_log::{FORMAT, Start};
 use onboard::boat::map_file;
 use onboard::boat::model::Expectations;
-use onboard::core::agent::{Agent, AgentConfig};
-use onboard::core::pilot::Pilot;
-use onboard::core::ports::Radio;
-use onboard::core::world::Map;
+use onboard::no_heap::agent::{Agent, AgentConfig};
+use onboard::no_heap::pilot::Pilot;
+use onboard::no_heap::ports::Radio;
+use onboard::no_heap::world::Map;
 
 use super::BoatAgent;
 use super::log::{Journal, peers_heard};
@@ -213,7 +213,7 @@ impl Counters for onboard::boat::links::UdpRadio {
     }
 }
 
-impl<U> Counters for onboard::core::radio::UartModem<U> {
+impl<U> Counters for onboard::no_heap::radio::UartModem<U> {
     fn counters(&self) -> String {
         format!("{:?}", self.stats)
     }

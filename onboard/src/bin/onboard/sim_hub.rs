@@ -12,7 +12,7 @@ use std::time::Duration;
 use onboard::boat::autopilot::MavlinkVessel;
 use onboard::boat::config::BoatConfig;
 use onboard::boat::sim_link::{BoatMessage, BoatReply, HubMessage};
-use onboard::core::ports::{Charge, ErrorType, Radio, Vessel};
+use onboard::no_heap::ports::{Charge, ErrorType, Radio, Vessel};
 use onboard::protocol::{Cell, MAX_FRAME_LEN};
 
 use super::BoatAgent;

@@ -12,7 +12,7 @@ use mavlink::dialects::ardupilotmega::MavSeverity;
 use protocol::RadioHealth;
 
 use super::state::{AutopilotEvent, Helm};
-use crate::core::agent::{DecisionSource, Event};
+use crate::no_heap::agent::{DecisionSource, Event};
 
 /// An operator line: severity and text.
 pub type Notice = (MavSeverity, String);

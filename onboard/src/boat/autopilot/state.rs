@@ -14,8 +14,8 @@ use mavlink::dialects::ardupilotmega::{
 use protocol::Cell;
 
 use super::settings::{AutopilotSettings, ChargeSource};
-use crate::core::ports::Charge;
-use crate::core::world::geo::{CellTracker, GeoFrame};
+use crate::no_heap::ports::Charge;
+use crate::no_heap::world::geo::{CellTracker, GeoFrame};
 
 /// GUIDED is believed (and commanded in) only once this many HEARTBEATs in
 /// a row say it, armed: a mode the autopilot leaves at once (GUIDED refused

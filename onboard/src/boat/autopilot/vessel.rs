@@ -6,7 +6,7 @@ use mavlink::{MavConnection, MavlinkVersion};
 use protocol::Cell;
 
 use super::state::{AutopilotEvent, AutopilotState};
-use crate::core::ports::{self, Charge, ErrorKind, ErrorType, Vessel};
+use crate::no_heap::ports::{self, Charge, ErrorKind, ErrorType, Vessel};
 
 /// A MAVLink message that could not be sent, with the `mavlink` crate's
 /// error (an I/O error of the UDP socket or serial port).

@@ -7,8 +7,8 @@
 //! * Each visit lowers a cell's importance by 20 % of its initial value,
 //!   floored at 0: after [`DEPLETION_VISITS`] visits it is exhausted.
 
-use crate::core::capacity::MAX_CELLS;
-use crate::core::world::Map;
+use crate::no_heap::capacity::MAX_CELLS;
+use crate::no_heap::world::Map;
 
 /// Visits after which a cell's importance is 0 (each takes 20 %).
 pub const DEPLETION_VISITS: u8 = 5;

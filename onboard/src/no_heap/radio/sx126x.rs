@@ -22,7 +22,7 @@ use embedded_hal::spi::{Operation, SpiDevice};
 use protocol::MAX_FRAME_LEN;
 
 use super::{BANDWIDTHS, DutyCycle, RadioSettings, TCXO_MV};
-use crate::core::ports::{self, ErrorKind, ErrorType, Radio};
+use crate::no_heap::ports::{self, ErrorKind, ErrorType, Radio};
 
 /// The longest wait for BUSY to fall (the slowest command, a full
 /// calibration, takes 3.5 ms).

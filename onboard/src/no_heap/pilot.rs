@@ -8,13 +8,15 @@
 
 use protocol::Move;
 
-use crate::core::baseline::{LawnMower, deconflict, greedy_scores};
-use crate::core::capacity::{MAX_BOATS, MAX_CELLS};
-use crate::core::planner::{FirstStepMask, PlanReport, PlanRequest, Planner, PlannerConfig, Start};
-use crate::core::policy::{Policy, QRow};
-use crate::core::world::observation::{View, observation_len, write_observation};
-use crate::core::world::step::Boat;
-use crate::core::world::{BoatMark, Map, VisitState};
+use crate::no_heap::baseline::{LawnMower, deconflict, greedy_scores};
+use crate::no_heap::capacity::{MAX_BOATS, MAX_CELLS};
+use crate::no_heap::planner::{
+    FirstStepMask, PlanReport, PlanRequest, Planner, PlannerConfig, Start,
+};
+use crate::no_heap::policy::{Policy, QRow};
+use crate::no_heap::world::observation::{View, observation_len, write_observation};
+use crate::no_heap::world::step::Boat;
+use crate::no_heap::world::{BoatMark, Map, VisitState};
 
 /// The fleet as the deciding boat knows it at the decision deadline.
 #[derive(Debug, Clone, Copy)]

@@ -6,7 +6,7 @@ use core::fmt;
 use protocol::{Cell, Move};
 use sha2::{Digest, Sha256};
 
-use crate::core::capacity::{MAX_CELLS, MAX_DEPLOY};
+use crate::no_heap::capacity::{MAX_CELLS, MAX_DEPLOY};
 
 /// Which input grid an error is about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -4,11 +4,11 @@
 
 use protocol::{Cell, Move};
 
-use crate::core::baseline::greedy_moves;
-use crate::core::capacity::MAX_BOATS;
-use crate::core::world::reward::{COLLISION_PENALTY, ILLEGAL_MOVE_PENALTY, travel_reward};
-use crate::core::world::step::{self, Boat, marks};
-use crate::core::world::{Map, VisitState};
+use crate::no_heap::baseline::greedy_moves;
+use crate::no_heap::capacity::MAX_BOATS;
+use crate::no_heap::world::reward::{COLLISION_PENALTY, ILLEGAL_MOVE_PENALTY, travel_reward};
+use crate::no_heap::world::step::{self, Boat, marks};
+use crate::no_heap::world::{Map, VisitState};
 
 /// The most steps a plan looks ahead.
 pub const MAX_HORIZON: usize = 64;

@@ -3,7 +3,7 @@
 
 use protocol::{Error as WireError, RadioHealth};
 
-use crate::core::ports::ErrorKind;
+use crate::no_heap::ports::ErrorKind;
 
 /// Frames the agent rejected, by reason.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -48,7 +48,7 @@ impl Rejected {
     /// The rejections counted since `before` (counters wrap).
     ///
     /// ```
-    /// use onboard::core::agent::Rejected;
+    /// use onboard::no_heap::agent::Rejected;
     /// let before = Rejected { bad_mic: 2, ..Rejected::default() };
     /// let after = Rejected { bad_mic: 5, stale: 1, ..Rejected::default() };
     /// assert_eq!(after.since(&before), Rejected { bad_mic: 3, stale: 1, ..Rejected::default() });

@@ -19,9 +19,9 @@
 
 use protocol::{Cell, CellVisit, DIGEST_CELLS, Health, Move, RadioHealth, Report, VisitDigest};
 
-use crate::core::capacity::{MAX_BOATS, MAX_CELLS};
-use crate::core::world::path::{UNREACHABLE, distances_to};
-use crate::core::world::{BoatMark, Map, VisitState};
+use crate::no_heap::capacity::{MAX_BOATS, MAX_CELLS};
+use crate::no_heap::world::path::{UNREACHABLE, distances_to};
+use crate::no_heap::world::{BoatMark, Map, VisitState};
 
 /// Steps of position history kept per boat (and of joint decisions).
 pub const TRACK: usize = 32;

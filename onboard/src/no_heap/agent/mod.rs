@@ -32,12 +32,12 @@ use protocol::{
     Transmitter, nearest_step,
 };
 
-use crate::core::capacity::{MAX_BOATS, MAX_CELLS};
-use crate::core::fleet::{FleetView, PeerStatus};
-use crate::core::pilot::{Avoid, Decision, Lookahead, Pilot, Situation};
-use crate::core::policy::Policy;
-use crate::core::ports::{Charge, Error as _, Radio, Vessel};
-use crate::core::world::{BoatMark, Map, VisitState};
+use crate::no_heap::capacity::{MAX_BOATS, MAX_CELLS};
+use crate::no_heap::fleet::{FleetView, PeerStatus};
+use crate::no_heap::pilot::{Avoid, Decision, Lookahead, Pilot, Situation};
+use crate::no_heap::policy::Policy;
+use crate::no_heap::ports::{Charge, Error as _, Radio, Vessel};
+use crate::no_heap::world::{BoatMark, Map, VisitState};
 
 /// A Hello goes out at boot and then every this many steps.
 pub const HELLO_EVERY: u32 = 10;

@@ -1,4 +1,4 @@
-//! Real radios behind the [`Radio`](crate::core::ports::Radio) port: a UART LoRa modem
+//! Real radios behind the [`Radio`](crate::no_heap::ports::Radio) port: a UART LoRa modem
 //! (Ebyte E22 / RN2483 class in transparent mode: frames COBS-framed over
 //! `embedded-io`), an SX126x on SPI ([`sx126x`], embedded-hal 1.0), their
 //! settings ([`RadioSettings`]), and the duty-cycle governor every

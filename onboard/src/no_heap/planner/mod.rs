@@ -30,10 +30,10 @@ pub use rollout::{MAX_HORIZON, Plan, Start, Tail, play, play_discounted};
 
 use protocol::Move;
 
-use crate::core::baseline::{deconflict, greedy_scores};
-use crate::core::capacity::{MAX_BOATS, MAX_CELLS};
-use crate::core::world::step::marks;
-use crate::core::world::{Map, VisitState};
+use crate::no_heap::baseline::{deconflict, greedy_scores};
+use crate::no_heap::capacity::{MAX_BOATS, MAX_CELLS};
+use crate::no_heap::world::step::marks;
+use crate::no_heap::world::{Map, VisitState};
 
 /// What bounds and tunes a search.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,8 +3,8 @@
 use protocol::{Cell, FleetKey};
 
 use super::Timing;
-use crate::core::capacity::MAX_BOATS;
-use crate::core::fleet::ViewConfig;
+use crate::no_heap::capacity::MAX_BOATS;
+use crate::no_heap::fleet::ViewConfig;
 
 /// Everything an agent needs to know before its first poll.
 #[derive(Debug, Clone)]

@@ -18,9 +18,9 @@
 
 use protocol::{Cell, Move};
 
-use crate::core::capacity::MAX_BOATS;
-use crate::core::world::reward::{COLLISION_PENALTY, ILLEGAL_MOVE_PENALTY, travel_reward};
-use crate::core::world::{BoatMark, Map, VisitState};
+use crate::no_heap::capacity::MAX_BOATS;
+use crate::no_heap::world::reward::{COLLISION_PENALTY, ILLEGAL_MOVE_PENALTY, travel_reward};
+use crate::no_heap::world::{BoatMark, Map, VisitState};
 
 /// The kinds of collision of the rules.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -3,7 +3,7 @@
 
 use protocol::Move;
 
-use crate::core::world::{Map, VisitState};
+use crate::no_heap::world::{Map, VisitState};
 
 /// Reward of a move that causes a collision (same target, swap, or moving
 /// into a boat that stays).

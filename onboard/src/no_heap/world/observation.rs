@@ -17,7 +17,7 @@ use core::fmt;
 
 use protocol::Cell;
 
-use crate::core::world::{Map, VisitState};
+use crate::no_heap::world::{Map, VisitState};
 
 /// Channels of the image.
 pub const CHANNELS: usize = 3;

@@ -12,9 +12,9 @@
 
 use protocol::{Cell, Move};
 
-use crate::core::capacity::{MAX_BOATS, MAX_CELLS};
-use crate::core::world::path::{UNREACHABLE, distances_to, first_step};
-use crate::core::world::{BoatMark, Map};
+use crate::no_heap::capacity::{MAX_BOATS, MAX_CELLS};
+use crate::no_heap::world::path::{UNREACHABLE, distances_to, first_step};
+use crate::no_heap::world::{BoatMark, Map};
 
 #[derive(Clone)]
 struct Sweep {

@@ -4,8 +4,8 @@
 
 use protocol::Move;
 
-use crate::core::world::reward::travel_reward;
-use crate::core::world::{BoatMark, Map, VisitState};
+use crate::no_heap::world::reward::travel_reward;
+use crate::no_heap::world::{BoatMark, Map, VisitState};
 
 /// Chooses one move per boat into `out` from `scores[i][a]` (boat i, action
 /// a in action order): Q-values of a policy network, or immediate rewards.
@@ -83,7 +83,7 @@ pub fn greedy_scores(
 /// The greedy baseline: [`deconflict`] with each move scored by its
 /// immediate reward ([`greedy_scores`]).
 pub fn greedy_moves(map: &Map, visits: &VisitState, t: u32, boats: &[BoatMark], out: &mut [Move]) {
-    let mut scores = [[f32::NAN; 8]; crate::core::capacity::MAX_BOATS];
+    let mut scores = [[f32::NAN; 8]; crate::no_heap::capacity::MAX_BOATS];
     let n = boats.len().min(scores.len());
     greedy_scores(map, visits, t, &boats[..n], &mut scores[..n]);
     deconflict(map, boats, &scores[..n], out);

@@ -6,7 +6,7 @@ use protocol::MAX_FRAME_LEN;
 use protocol::serial::{self, MAX_SERIAL_LEN};
 
 use super::DutyCycle;
-use crate::core::ports::{self, ErrorKind, ErrorType, Radio};
+use crate::no_heap::ports::{self, ErrorKind, ErrorType, Radio};
 
 /// What a UART modem link did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]

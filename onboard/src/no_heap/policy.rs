@@ -1,7 +1,7 @@
 //! The policy interface of the core: Q-values for every boat from an
 //! observation buffer. Implementations: the tract-run network (`std`
 //! feature, `crate::boat::model`) and ONNX Runtime (`ort` feature,
-//! `crate::boat::ort_runtime`); the core's fallbacks (`crate::core::baseline`)
+//! `crate::boat::ort_runtime`); the core's fallbacks (`crate::no_heap::baseline`)
 //! choose moves without Q-values and are not policies.
 
 /// Q-values per action, in action order (`protocol::Move::ACTIONS`).

@@ -3,8 +3,8 @@
 
 use protocol::{Cell, Move};
 
-use crate::core::capacity::MAX_CELLS;
-use crate::core::world::Map;
+use crate::no_heap::capacity::MAX_CELLS;
+use crate::no_heap::world::Map;
 
 /// Distance value of a cell that cannot be reached.
 pub const UNREACHABLE: u16 = u16::MAX;
