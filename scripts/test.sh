@@ -66,6 +66,22 @@ cargo build --locked -p onboard --profile boat --target aarch64-unknown-linux-gn
 pi_onboard="$target_dir/aarch64-unknown-linux-gnu/boat/onboard"
 x86_onboard="$target_dir/debug/onboard"
 ls -l "$pi_onboard"
+# The boat that ships holds no simulator code: nothing of firmware_sim in
+# its dependency tree, and (the binary is stripped) none of the
+# simulator's names among its strings, which the simulator's own boat
+# process is full of.
+if cargo tree --locked -p onboard --target aarch64-unknown-linux-gnu -e normal --prefix none | grep -q '^firmware_sim '; then
+    echo "the boat build depends on firmware_sim" >&2
+    exit 1
+fi
+simulator_names='firmware_sim|lockstep|sim_boat|HubPoll|sim-hub'
+if strings -a "$pi_onboard" | grep -E "$simulator_names"; then
+    echo "$pi_onboard holds simulator code (the strings above)" >&2
+    exit 1
+fi
+strings -a "$target_dir/debug/sim_boat" | grep -qE "$simulator_names" \
+    || { echo "the check cannot see simulator code: sim_boat has none of its names" >&2; exit 1; }
+echo "$pi_onboard: no simulator code (dependency tree and strings)"
 compare_dir="$(mktemp -d)"
 trap 'rm -rf "$compare_dir"' EXIT
 for model in models/*.onnx; do

@@ -20,6 +20,8 @@ pub mod env;
 pub mod eval;
 pub mod lake_import;
 #[cfg(feature = "missions")]
+pub mod lockstep;
+#[cfg(feature = "missions")]
 pub mod loopback;
 pub mod maps;
 #[cfg(feature = "missions")]

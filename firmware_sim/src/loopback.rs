@@ -1,7 +1,8 @@
-//! Loopback missions: one real `onboard run` process per boat, each with a
-//! UDP link on 127.0.0.1 to this simulator, which is their radio hub (the
+//! Loopback missions: one boat process per boat (`sim_boat`: the deployed
+//! boat's assembly and loop on the simulator's ports), each with a UDP
+//! link on 127.0.0.1 to this simulator, which is their radio hub (the
 //! channel model), their clock and their position and battery source
-//! (`onboard::boat::sim_link`, lock-step, so the run is deterministic). With
+//! ([`crate::lockstep`], so the run is deterministic). With
 //! [`Loopback::mavlink`], each boat's position, battery and helm go over
 //! MAVLink 2 instead, to a stand-in autopilot per boat
 //! ([`crate::autopilot_sim`]): the real MAVLink path, end to end.
@@ -12,16 +13,17 @@ use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::time::Duration;
 
-use onboard::boat::config::{AutopilotToml, BoatToml, GeoToml, KeyHex, LinkToml, PilotToml};
-use onboard::boat::sim_link::{BoatMessage, HubMessage, HubPoll};
+use onboard::boat::config::{AutopilotToml, BoatToml, GeoToml};
 use onboard::no_heap::agent::Stats;
+use onboard::no_heap::ports::memory::MemVessel;
 use onboard::no_heap::world::{BoatMark, Map};
 use onboard::protocol::{Cell, Move};
 
 use crate::autopilot_sim::{SIM_ORIGIN, SimAutopilot};
 use crate::channel::Channel;
+use crate::lockstep::{BoatMessage, HubMessage, HubPoll};
 use crate::mission::{
-    Fleet, MissionReport, MissionSpec, PolicySpec, SimVessel, drive, mission_env,
+    BoatFiles, Fleet, MissionReport, MissionSpec, boat_tomls, drive, event_log_name, mission_env,
 };
 
 /// How long the hub waits for a boat's answer.
@@ -30,8 +32,8 @@ const REPLY_TIMEOUT: Duration = Duration::from_secs(60);
 /// Where the parts of a loopback mission are.
 #[derive(Debug, Clone)]
 pub struct Loopback {
-    /// The `onboard` binary.
-    pub onboard: PathBuf,
+    /// The boat process binary (`sim_boat`).
+    pub sim_boat: PathBuf,
     /// The map folder the boats load.
     pub map_dir: PathBuf,
     /// Where the boats' configurations and logs go.
@@ -46,19 +48,19 @@ pub struct Loopback {
     pub autopilot_outage: Option<(usize, u32, u32)>,
 }
 
-/// The `onboard` next to this executable (`target/<profile>/onboard`), or
-/// `$LAKEPATROL_ONBOARD`.
-pub fn default_onboard() -> PathBuf {
-    if let Some(p) = std::env::var_os("LAKEPATROL_ONBOARD") {
+/// The `sim_boat` next to this executable (`target/<profile>/sim_boat`),
+/// or `$LAKEPATROL_SIM_BOAT`.
+pub fn default_sim_boat() -> PathBuf {
+    if let Some(p) = std::env::var_os("LAKEPATROL_SIM_BOAT") {
         return PathBuf::from(p);
     }
     let exe = std::env::current_exe().unwrap_or_default();
     let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
     // Test executables live one level down, in `deps/`.
-    [dir.join("onboard"), dir.join("../onboard")]
+    [dir.join("sim_boat"), dir.join("../sim_boat")]
         .into_iter()
         .find(|p| p.is_file())
-        .unwrap_or_else(|| dir.join("onboard"))
+        .unwrap_or_else(|| dir.join("sim_boat"))
 }
 
 struct Processes {
@@ -67,6 +69,7 @@ struct Processes {
     children: Vec<Child>,
     tomls: Vec<BoatToml>,
     loopback: Loopback,
+    hub: String,
     restarted: bool,
     last: Vec<(Vec<Move>, Vec<BoatMark>)>,
     stats: Vec<Stats>,
@@ -85,18 +88,19 @@ impl Processes {
         std::fs::write(&path, text).map_err(io("boat config"))?;
         let log = std::fs::File::create(self.loopback.workdir.join(format!("boat{i}.log")))
             .map_err(io("boat log"))?;
-        let child = Command::new(&self.loopback.onboard)
-            .arg("run")
+        let child = Command::new(&self.loopback.sim_boat)
             .arg("--config")
             .arg(&path)
+            .arg("--hub")
+            .arg(&self.hub)
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(log)
             .spawn()
             .map_err(|e| {
                 format!(
-                    "cannot start {}: {e} (build it: cargo build --release -p onboard; or pass --onboard PATH)",
-                    self.loopback.onboard.display()
+                    "cannot start {}: {e} (build it: cargo build --release -p firmware_sim; or pass --sim-boat PATH)",
+                    self.loopback.sim_boat.display()
                 )
             })?;
         if i < self.children.len() {
@@ -210,7 +214,7 @@ impl Fleet for Processes {
         i: usize,
         now_ms: u64,
         channel: &mut Channel,
-        vessel: &mut SimVessel,
+        vessel: &mut MemVessel,
         log: &mut Vec<String>,
     ) -> Result<Option<u64>, String> {
         if let Some((boat, step)) = self.loopback.restart
@@ -243,12 +247,14 @@ impl Fleet for Processes {
                 .loopback
                 .autopilot_outage
                 .is_some_and(|(b, from, to)| b == i && (from..to).contains(&step));
-            ap.report(vessel.cell, vessel.charge, t.step_ms, silent)?;
+            if let Some(cell) = vessel.cell {
+                ap.report(cell, vessel.charge, t.step_ms, silent)?;
+            }
         }
         // Over MAVLink the hub is only the clock and the radio.
         let poll = HubPoll {
             now_ms,
-            cell: (!mavlink).then_some([vessel.cell.row, vessel.cell.col]),
+            cell: vessel.cell.filter(|_| !mavlink).map(|c| [c.row, c.col]),
             charge: vessel
                 .charge
                 .filter(|_| !mavlink)
@@ -328,12 +334,7 @@ impl Fleet for Processes {
     }
 }
 
-/// Runs the mission with one `onboard run` process per boat.
-/// Boat `i`'s event log in the mission's folder.
-pub fn event_log_name(i: usize) -> String {
-    format!("boat{i}.events.jsonl")
-}
-
+/// Runs the mission with one boat process per boat.
 pub fn run_processes(
     map: Arc<Map>,
     spec: &MissionSpec,
@@ -354,20 +355,6 @@ pub fn run_processes(
             std::fs::remove_file(&path).map_err(io("old event log"))?;
         }
     }
-    let absolute = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
-    let model = match &spec.policy {
-        PolicySpec::Model(p) => Some(absolute(p)),
-        PolicySpec::Baseline(_) => None,
-    };
-    let fallback = match &spec.policy {
-        PolicySpec::Baseline(kind) => *kind,
-        PolicySpec::Model(_) => spec.fallback,
-    };
-    let launch: Vec<[u8; 2]> = env
-        .boats()
-        .iter()
-        .map(|b| [b.cell.row, b.cell.col])
-        .collect();
     let t = spec.timing;
     let mut autopilots = Vec::new();
     // Where the map lies on Earth: its own `[geo]` (an imported or surveyed
@@ -390,49 +377,29 @@ pub fn run_processes(
             autopilots.push(SimAutopilot::bind(frame)?);
         }
     }
-    let tomls: Vec<BoatToml> = (0..n)
-        .map(|i| BoatToml {
-            boat_id: i as u8,
-            fleet_size: n as u8,
-            fleet_id: spec.fleet_id,
-            fleet_key: KeyHex(hex::encode(spec.key.0)),
-            epoch: 1,
-            epoch_file: None,
-            event_log: Some(absolute(&loopback.workdir).join(event_log_name(i))),
-            map: absolute(&loopback.map_dir),
-            model: model.clone(),
-            fallback: fallback.name().to_string(),
-            mission_steps: spec.steps,
-            launch: launch.clone(),
-            join: false,
-            timing: t,
-            link: LinkToml::SimHub { hub: hub.clone() },
-            autopilot: autopilots.get(i).map(|a| AutopilotToml {
-                endpoint: a.endpoint(),
-                target_system: Some(1),
-                ..AutopilotToml::default()
-            }),
-            geo: (loopback.mavlink && map_geo.is_none()).then_some(GeoToml {
-                origin: SIM_ORIGIN,
-                rotation_deg: 0.0,
-            }),
-            radio: None,
-            pilot: spec.planner.map(|c| PilotToml {
-                planner: true,
-                iterations: Some(c.iterations),
-                horizon: Some(c.horizon),
-                discount: Some(c.discount),
-                wall_ms: None,
-                seed: Some(spec.seed),
-            }),
-        })
-        .collect();
+    let files = BoatFiles {
+        map_dir: loopback.map_dir.clone(),
+        event_logs: Some(loopback.workdir.clone()),
+    };
+    let mut tomls = boat_tomls(&env, spec, &files);
+    for (i, toml) in tomls.iter_mut().enumerate() {
+        toml.autopilot = autopilots.get(i).map(|a| AutopilotToml {
+            endpoint: a.endpoint(),
+            target_system: Some(1),
+            ..AutopilotToml::default()
+        });
+        toml.geo = (loopback.mavlink && map_geo.is_none()).then_some(GeoToml {
+            origin: SIM_ORIGIN,
+            rotation_deg: 0.0,
+        });
+    }
     let mut fleet = Processes {
         socket,
         addrs: Vec::new(),
         children: Vec::new(),
         tomls,
         loopback: loopback.clone(),
+        hub,
         restarted: false,
         last: vec![(Vec::new(), Vec::new()); n],
         stats: vec![Stats::default(); n],

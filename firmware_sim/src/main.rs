@@ -12,7 +12,7 @@ use firmware_sim::channel::ChannelSpec;
 use firmware_sim::env::{
     DEFAULT_FAILURE_PROBABILITY, DEFAULT_FULL_BATTERY_MOVES, DEFAULT_MISSION_STEPS, EnvConfig,
 };
-use firmware_sim::loopback::{Loopback, default_onboard, run_processes};
+use firmware_sim::loopback::{Loopback, default_sim_boat, run_processes};
 use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
 use firmware_sim::sweep::{self, LossKind};
 use firmware_sim::{batteries, bench, eval, plot, policy, review};
@@ -133,13 +133,14 @@ struct FleetArgs {
     /// LoRa spreading factor (7..=12) for time on air.
     #[arg(long, default_value_t = 9)]
     sf: u8,
-    /// inprocess (agents driven directly) or processes (onboard processes
-    /// over loopback UDP).
+    /// inprocess (the boats polled in this process) or processes (one
+    /// boat process per boat over loopback UDP).
     #[arg(long, default_value = "inprocess")]
     runner: String,
-    /// The onboard binary for --runner processes (default: next to this one).
-    #[arg(long)]
-    onboard: Option<PathBuf>,
+    /// The boat process binary for --runner processes (default: the
+    /// sim_boat next to this one).
+    #[arg(long, value_name = "PATH")]
+    sim_boat: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -572,7 +573,7 @@ fn run_any(
         std::env::temp_dir().join(format!("lakepatrol-mission-{}", std::process::id()))
     });
     let loopback = Loopback {
-        onboard: fleet.onboard.clone().unwrap_or_else(default_onboard),
+        sim_boat: fleet.sim_boat.clone().unwrap_or_else(default_sim_boat),
         map_dir: firmware_sim::maps::resolve(&fleet.map),
         workdir,
         restart,

@@ -230,11 +230,13 @@ fn a_refused_model_patrols_on_the_fallback_and_says_so() {
 }
 
 mod loopback {
-    //! The same missions with one real `onboard run` process per boat over
-    //! loopback UDP (the `onboard` binary of this workspace's target dir).
+    //! The same missions with one boat process per boat over loopback UDP
+    //! (`sim_boat`, the deployed boat's assembly and loop on the hub's
+    //! ports, from this workspace's target dir).
     use super::*;
-    use firmware_sim::loopback::{Loopback, default_onboard, event_log_name, run_processes};
+    use firmware_sim::loopback::{Loopback, default_sim_boat, run_processes};
     use firmware_sim::mission::MissionReport;
+    use firmware_sim::mission::event_log_name;
     use firmware_sim::review::{BoatLog, Review, review};
 
     /// The mission reviewed from the boats' event logs is the mission the
@@ -264,14 +266,14 @@ mod loopback {
     }
 
     fn loopback(name: &str, restart: Option<(usize, u32)>) -> Loopback {
-        let onboard = default_onboard();
+        let sim_boat = default_sim_boat();
         assert!(
-            onboard.is_file(),
-            "{} is not built: run `cargo test --workspace` (or build the onboard binary)",
-            onboard.display()
+            sim_boat.is_file(),
+            "{} is not built: run `cargo test --workspace` (or cargo build -p firmware_sim)",
+            sim_boat.display()
         );
         Loopback {
-            onboard,
+            sim_boat,
             map_dir: firmware_sim::maps::repo_maps_dir().join("ypacarai_14x10"),
             workdir: std::env::temp_dir()
                 .join(format!("lakepatrol-loopback-{}-{name}", std::process::id())),
@@ -313,7 +315,7 @@ mod loopback {
         let map = map14();
         let spec = MissionSpec::new(3, model("ddql_n3"), 1);
         let mut lb = loopback("dies", None);
-        lb.onboard = std::path::PathBuf::from("/bin/false");
+        lb.sim_boat = std::path::PathBuf::from("/bin/false");
         let started = std::time::Instant::now();
         let e = run_processes(map, &spec, &lb).unwrap_err();
         assert!(e.contains("boat 0 exited"), "{e}");

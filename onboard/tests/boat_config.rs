@@ -18,14 +18,19 @@ mission_steps = 30
 launch = [[1, 4], [6, 1], [5, 6]]
 
 [timing]
+t0_ms = 1798761600000
 step_ms = 900000
 slot_ms = 3000
 repeats = 3
 deadline_ms = 90000
 
 [link]
-kind = "sim-hub"
-hub = "127.0.0.1:40000"
+kind = "udp"
+bind = "127.0.0.1:40000"
+peers = ["127.0.0.1:40001"]
+
+[autopilot]
+endpoint = "udpin:127.0.0.1:14550"
 "#;
 
 #[test]
@@ -85,7 +90,7 @@ fn each_broken_key_is_named() {
         ),
         ("slot_ms = 3000", "slot_ms = 40000", "timing"),
         (
-            "kind = \"sim-hub\"",
+            "kind = \"udp\"",
             "kind = \"carrier-pigeon\"",
             "carrier-pigeon",
         ),
@@ -147,24 +152,38 @@ fn hostile_values_are_refused_by_their_full_key_never_truncated_or_overflowed() 
         ("step_ms = 900000\n", "", "timing.step_ms: missing"),
         // Keys inside [link] are named with their table.
         (
-            "kind = \"sim-hub\"\nhub = \"127.0.0.1:40000\"",
+            "kind = \"udp\"\nbind = \"127.0.0.1:40000\"\npeers = [\"127.0.0.1:40001\"]",
             "kind = \"uart-modem\"\ndevice = \"/dev/ttyS0\"\nbaud = \"fast\"",
             "link.baud: invalid type",
         ),
         (
-            "kind = \"sim-hub\"\nhub = \"127.0.0.1:40000\"",
+            "kind = \"udp\"\nbind = \"127.0.0.1:40000\"\npeers = [\"127.0.0.1:40001\"]",
             "kind = \"uart-modem\"\ndevice = \"/dev/ttyS0\"\nbaud = 0",
             "link.baud: must be above 0",
         ),
         (
-            "kind = \"sim-hub\"\nhub = \"127.0.0.1:40000\"",
+            "kind = \"udp\"\nbind = \"127.0.0.1:40000\"\npeers = [\"127.0.0.1:40001\"]",
             "kind = \"uart-modem\"\ndevice = \"/dev/ttyS0\"",
             "link.baud: missing",
         ),
         (
-            "hub = \"127.0.0.1:40000\"",
-            "hub = \"127.0.0.1:40000\"\nbaud = 9600",
-            "link.baud: not a key of kind = \"sim-hub\"",
+            "peers = [\"127.0.0.1:40001\"]",
+            "peers = [\"127.0.0.1:40001\"]\nbaud = 9600",
+            "link.baud: not a key of kind = \"udp\"",
+        ),
+        // The deployed schema has no simulator link: the simulator's hub
+        // is its own boat process's, never a boat's.
+        (
+            "kind = \"udp\"",
+            "kind = \"sim-hub\"",
+            "link.kind: \"sim-hub\" is not udp, uart-modem or sx126x",
+        ),
+        // A mission whose end is past the last millisecond would wait
+        // forever for its first step's end.
+        (
+            "step_ms = 900000",
+            "step_ms = 9223372036854775807",
+            "timing.step_ms: 9223372036854775807 ms × 30 steps",
         ),
     ];
     for (from, to, start) in cases {

@@ -163,7 +163,8 @@ fn an_unwritable_log_names_its_path() {
         Ok(_) => panic!("opened a log in a folder that does not exist"),
     };
     assert!(
-        e.starts_with("event_log /nonexistent-dir/events.jsonl: "),
+        e.to_string()
+            .starts_with("event_log /nonexistent-dir/events.jsonl: "),
         "{e}"
     );
 }

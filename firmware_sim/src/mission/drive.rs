@@ -7,7 +7,9 @@ use onboard::no_heap::world::BoatMark;
 use onboard::protocol::{Cell, Move};
 
 use super::report::Recorder;
-use super::sim_io::{SimVessel, charge_of};
+use onboard::no_heap::ports::memory::MemVessel;
+
+use super::sim_io::charge_of;
 use super::{MissionReport, MissionSpec};
 use crate::channel::Channel;
 use crate::env::Env;
@@ -21,7 +23,7 @@ pub(crate) trait Fleet {
         i: usize,
         now_ms: u64,
         channel: &mut Channel,
-        vessel: &mut SimVessel,
+        vessel: &mut MemVessel,
         log: &mut Vec<String>,
     ) -> Result<Option<u64>, String>;
     /// Boat `i`'s last joint decision and the fleet as it saw it then.
@@ -47,9 +49,9 @@ pub(crate) fn drive(
         timing.t0_ms,
         timing.step_ms,
     );
-    let mut vessels: Vec<SimVessel> = (0..n)
-        .map(|i| SimVessel {
-            cell: env.boats()[i].cell,
+    let mut vessels: Vec<MemVessel> = (0..n)
+        .map(|i| MemVessel {
+            cell: Some(env.boats()[i].cell),
             charge: charge_of(&env, i),
             commanded: None,
         })
@@ -82,7 +84,7 @@ pub(crate) fn drive(
             report.reward_per_boat.iter().sum::<f32>()
         ));
         for (i, v) in vessels.iter_mut().enumerate() {
-            v.cell = env.boats()[i].cell;
+            v.cell = Some(env.boats()[i].cell);
             v.charge = charge_of(&env, i);
             v.commanded = None;
         }

@@ -13,18 +13,21 @@ mod sim_io;
 
 pub(crate) use drive::{Fleet, drive};
 pub use report::{BoatReport, MissionReport};
-pub(crate) use sim_io::SimVessel;
 
-use std::path::PathBuf;
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
 use std::sync::Arc;
 
-use onboard::boat::model::{Expectations, TractPolicy};
-use onboard::no_heap::agent::{Agent, AgentConfig, Stats, Timing};
+use onboard::boat::assemble::{Boat, Models, assemble};
+use onboard::boat::config::{BoatToml, KeyHex, PilotToml};
+use onboard::no_heap::agent::{Stats, Timing};
 use onboard::no_heap::fleet::ViewConfig;
-use onboard::no_heap::pilot::{FallbackKind, Pilot};
+use onboard::no_heap::pilot::FallbackKind;
 use onboard::no_heap::planner::PlannerConfig;
+use onboard::no_heap::ports::memory::MemVessel;
 use onboard::no_heap::world::{BoatMark, Map};
-use onboard::protocol::{Cell, FleetKey, Move};
+use onboard::protocol::{FleetKey, Move};
 
 use crate::channel::{Channel, ChannelSpec};
 use crate::env::{Charges, Deploy, Env, EnvConfig};
@@ -120,33 +123,6 @@ impl MissionSpec {
     }
 }
 
-type SimAgent = Agent<TractPolicy, Vec<f32>, Arc<Map>>;
-
-/// The pilot of one boat: the model if it loads and fits, else the fallback.
-fn pilot_for(spec: &MissionSpec, map: &Map) -> (Pilot<TractPolicy>, [u8; 4], Option<String>) {
-    let (pilot, fingerprint, error) = policy_pilot(spec, map);
-    match spec.planner {
-        Some(config) => (pilot.with_planner(config, spec.seed), fingerprint, error),
-        None => (pilot, fingerprint, error),
-    }
-}
-
-fn policy_pilot(spec: &MissionSpec, map: &Map) -> (Pilot<TractPolicy>, [u8; 4], Option<String>) {
-    match &spec.policy {
-        PolicySpec::Baseline(kind) => (Pilot::fallback_only(*kind), [0; 4], None),
-        PolicySpec::Model(path) => {
-            let expect = Expectations {
-                map,
-                agents: spec.agents,
-                mission_steps: spec.steps,
-            };
-            let (pilot, error) = onboard::boat::model::load_pilot(path, expect, spec.fallback);
-            let fingerprint = onboard::boat::model::short_fingerprint(path);
-            (pilot, fingerprint, error.map(|e| e.to_string()))
-        }
-    }
-}
-
 /// The mission's ground truth, reset for the spec's seed.
 pub fn mission_env(map: Arc<Map>, spec: &MissionSpec) -> Result<Env, String> {
     Env::new(map, spec.env_config(), spec.seed).map_err(|e| e.to_string())
@@ -172,8 +148,81 @@ pub fn run_centralized(map: Arc<Map>, spec: &MissionSpec) -> Result<EpisodeResul
     Ok(run_episode(&mut env, policy.as_mut(), 0, spec.seed))
 }
 
+/// Where a mission's boats find their files, as their `boat.toml`s say.
+#[derive(Debug, Clone)]
+pub struct BoatFiles {
+    /// The map folder.
+    pub map_dir: PathBuf,
+    /// Where each boat's event log goes (`None`: no event logs).
+    pub event_logs: Option<PathBuf>,
+}
+
+/// Boat `i`'s event log in a mission's folder.
+pub fn event_log_name(i: usize) -> String {
+    format!("boat{i}.events.jsonl")
+}
+
+/// The `boat.toml` of every boat of the mission: what a real boat of the
+/// same fleet would read, the links left to the runner (the simulator is
+/// each boat's radio and clock). Both runners build their boats from it:
+/// the in-process runner validates and assembles it here, the process
+/// runner writes it for each boat process.
+pub fn boat_tomls(env: &Env, spec: &MissionSpec, files: &BoatFiles) -> Vec<BoatToml> {
+    let n = spec.agents;
+    let absolute = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let model = match &spec.policy {
+        PolicySpec::Model(p) => Some(absolute(p)),
+        PolicySpec::Baseline(_) => None,
+    };
+    let fallback = match &spec.policy {
+        PolicySpec::Baseline(kind) => *kind,
+        PolicySpec::Model(_) => spec.fallback,
+    };
+    let launch: Vec<[u8; 2]> = env
+        .boats()
+        .iter()
+        .map(|b| [b.cell.row, b.cell.col])
+        .collect();
+    (0..n)
+        .map(|i| BoatToml {
+            boat_id: i as u8,
+            fleet_size: n as u8,
+            fleet_id: spec.fleet_id,
+            fleet_key: KeyHex(hex::encode(spec.key.0)),
+            epoch: 1,
+            epoch_file: None,
+            event_log: files
+                .event_logs
+                .as_ref()
+                .map(|dir| absolute(dir).join(event_log_name(i))),
+            map: absolute(&files.map_dir),
+            model: model.clone(),
+            fallback: fallback.name().to_string(),
+            mission_steps: spec.steps,
+            launch: launch.clone(),
+            join: false,
+            timing: spec.timing,
+            link: None,
+            autopilot: None,
+            geo: None,
+            radio: None,
+            pilot: spec.planner.map(|c| PilotToml {
+                planner: true,
+                iterations: Some(c.iterations),
+                horizon: Some(c.horizon),
+                discount: Some(c.discount),
+                wall_ms: None,
+                seed: Some(spec.seed),
+            }),
+        })
+        .collect()
+}
+
+/// The boats of an in-process mission, polled by simulated time; each
+/// one's events go to the mission's log through its tap.
 struct InProcess {
-    agents: Vec<SimAgent>,
+    boats: Vec<Boat>,
+    events: Rc<RefCell<Vec<String>>>,
 }
 
 impl Fleet for InProcess {
@@ -182,57 +231,53 @@ impl Fleet for InProcess {
         i: usize,
         now_ms: u64,
         channel: &mut Channel,
-        vessel: &mut SimVessel,
+        vessel: &mut MemVessel,
         log: &mut Vec<String>,
     ) -> Result<Option<u64>, String> {
         let mut radio = SimRadio { channel, me: i };
-        let next = self.agents[i].poll(now_ms, &mut radio, vessel);
-        while let Some(e) = self.agents[i].pop_event() {
-            log.push(format!("boat {i} at {now_ms} ms: {e}"));
-        }
+        let next = self.boats[i].poll(now_ms, &mut radio, vessel, &mut || false);
+        log.append(&mut self.events.borrow_mut());
         Ok(next)
     }
 
     fn last_decision(&self, i: usize) -> (Vec<Move>, Vec<BoatMark>) {
-        let (plan, marks) = self.agents[i].last_decision();
+        let (plan, marks) = self.boats[i].agent().last_decision();
         (plan.to_vec(), marks.to_vec())
     }
 
     fn stats(&self, i: usize) -> Stats {
-        *self.agents[i].stats()
+        *self.boats[i].agent().stats()
     }
 }
 
-/// Runs the mission with one in-process agent per boat.
+/// Runs the mission with one in-process boat per boat, each assembled
+/// from its `boat.toml` ([`boat_tomls`]) as a real boat is; the fleet
+/// loads its model once.
 pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport, String> {
     let env = mission_env(map.clone(), spec)?;
-    let n = spec.agents;
-    let launch: heapless::Vec<Cell, { onboard::no_heap::capacity::MAX_BOATS }> =
-        env.boats().iter().map(|b| b.cell).collect();
-    // One load and plan for the fleet; each boat gets its own session.
-    let (pilot, model_fingerprint, error) = pilot_for(spec, &map);
-    let mut agents: Vec<SimAgent> = Vec::with_capacity(n);
-    let mut refused = Vec::with_capacity(n);
-    for me in 0..n {
-        let pilot = pilot.clone();
-        let scratch = vec![0.0f32; pilot.scratch_len(&map)];
-        let config = AgentConfig {
-            me: me as u8,
-            fleet_size: n as u8,
-            fleet_id: spec.fleet_id,
-            key: spec.key.clone(),
-            epoch: 1,
-            timing: spec.timing,
-            mission_steps: spec.steps,
-            view: spec.view,
-            model_fingerprint,
-            launch: launch.clone(),
-        };
-        let agent = Agent::new(config, map.clone(), pilot, scratch, spec.steps)
-            .map_err(|e| format!("boat {me}: {e}"))?;
-        agents.push(agent);
-        refused.push(error.clone());
+    let files = BoatFiles {
+        map_dir: PathBuf::from("(the mission's map, in memory)"),
+        event_logs: None,
+    };
+    let mut models = Models::default();
+    let events = Rc::new(RefCell::new(Vec::new()));
+    let mut boats = Vec::with_capacity(spec.agents);
+    let mut refused = Vec::with_capacity(spec.agents);
+    for (i, toml) in boat_tomls(&env, spec, &files).into_iter().enumerate() {
+        let mut cfg = onboard::boat::config::validate(toml, Path::new(""))
+            .map_err(|e| format!("boat {i}: boat.toml: {e}"))?;
+        cfg.view = spec.view;
+        let mut boat = assemble(&cfg, map.clone(), &mut models).map_err(|e| e.to_string())?;
+        let sink = events.clone();
+        boat.set_tap(Box::new(move |now_ms, _agent, lines| {
+            let mut sink = sink.borrow_mut();
+            for e in lines {
+                sink.push(format!("boat {i} at {now_ms} ms: {e}"));
+            }
+        }));
+        refused.push(boat.model_refused().map(str::to_string));
+        boats.push(boat);
     }
-    let mut fleet = InProcess { agents };
+    let mut fleet = InProcess { boats, events };
     drive(env, spec, &mut fleet, "inprocess", refused)
 }

@@ -1,39 +1,15 @@
-//! The simulated I/O of a mission: each boat's vessel (the ground truth's
-//! position and charge, the helm it commands) and its radio (its end of
-//! the shared channel model).
+//! The simulated I/O of a mission: each boat's radio (its end of the
+//! shared channel model) and the charge the ground truth gives its vessel
+//! (an in-memory [`MemVessel`](onboard::no_heap::ports::memory::MemVessel)).
 
 use std::convert::Infallible;
 
-use onboard::no_heap::ports::{Charge, ErrorType, Radio, Vessel};
-use onboard::protocol::{Cell, MAX_FRAME_LEN};
+use onboard::boat::assemble::BoatRadio;
+use onboard::no_heap::ports::{Charge, ErrorType, Radio};
+use onboard::protocol::MAX_FRAME_LEN;
 
 use crate::channel::Channel;
 use crate::env::Env;
-
-/// A boat as the simulator presents it to its agent.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct SimVessel {
-    pub(crate) cell: Cell,
-    pub(crate) charge: Option<Charge>,
-    pub(crate) commanded: Option<Cell>,
-}
-
-impl ErrorType for SimVessel {
-    type Error = Infallible;
-}
-
-impl Vessel for SimVessel {
-    fn position(&mut self) -> Option<Cell> {
-        Some(self.cell)
-    }
-    fn charge(&mut self) -> Option<Charge> {
-        self.charge
-    }
-    fn command(&mut self, waypoint: Cell) -> Result<(), Infallible> {
-        self.commanded = Some(waypoint);
-        Ok(())
-    }
-}
 
 /// One boat's radio: its end of the shared channel.
 pub(crate) struct SimRadio<'a> {
@@ -63,6 +39,8 @@ impl Radio for SimRadio<'_> {
         Ok(Some(n))
     }
 }
+
+impl BoatRadio for SimRadio<'_> {}
 
 pub(crate) fn charge_of(env: &Env, boat: usize) -> Option<Charge> {
     let b = env.boats()[boat];

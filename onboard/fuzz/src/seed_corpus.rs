@@ -32,8 +32,8 @@ fn main() {
     }
     write(
         &out.join("boat_toml"),
-        "sim_hub.toml",
-        b"boat_id = 1\nfleet_size = 3\nfleet_id = 42\nfleet_key = \"000102030405060708090a0b0c0d0e0f\"\nmap = \"ypacarai_14x10\"\nmission_steps = 30\nlaunch = [[1, 4], [6, 1], [5, 6]]\n\n[timing]\nstep_ms = 900000\nslot_ms = 3000\nrepeats = 3\ndeadline_ms = 90000\n\n[link]\nkind = \"sim-hub\"\nhub = \"127.0.0.1:40000\"\n",
+        "udp.toml",
+        b"boat_id = 1\nfleet_size = 3\nfleet_id = 42\nfleet_key = \"000102030405060708090a0b0c0d0e0f\"\nmap = \"ypacarai_14x10\"\nmission_steps = 30\nlaunch = [[1, 4], [6, 1], [5, 6]]\n\n[timing]\nt0_ms = 1798761600000\nstep_ms = 900000\nslot_ms = 3000\nrepeats = 3\ndeadline_ms = 90000\n\n[link]\nkind = \"udp\"\nbind = \"127.0.0.1:40000\"\npeers = [\"127.0.0.1:40001\"]\n\n[autopilot]\nendpoint = \"udpin:127.0.0.1:14550\"\n",
     );
     // Map folders: every shipped one, its three files joined.
     for entry in fs::read_dir(repo.join("maps")).expect("maps/") {

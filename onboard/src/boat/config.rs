@@ -63,8 +63,12 @@ pub struct BoatToml {
     #[serde(default)]
     pub join: bool,
     pub timing: Timing,
-    pub link: LinkToml,
-    /// The autopilot (absent: the `sim-hub` link is the position source).
+    /// The radio (`onboard run` needs one; a simulator's boat process is
+    /// given its simulator's instead).
+    #[serde(default)]
+    pub link: Option<LinkToml>,
+    /// The autopilot (`onboard run` needs one; a simulator's boat process
+    /// without one is given its simulator's position and battery).
     #[serde(default)]
     pub autopilot: Option<AutopilotToml>,
     /// Where the map lies on Earth, when `map.toml` has no `[geo]`.
@@ -122,7 +126,8 @@ fn lawnmower() -> String {
     "lawnmower".into()
 }
 
-/// How the boat reaches its radio, clock and sensors.
+/// How the boat reaches its radio. The clock of every link is the system
+/// clock.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(
     tag = "kind",
@@ -131,9 +136,6 @@ fn lawnmower() -> String {
     try_from = "LinkFields"
 )]
 pub enum LinkToml {
-    /// The simulator's hub over UDP: it is the radio, the clock and the
-    /// position and battery source (`docs/fleet.md`, loopback missions).
-    SimHub { hub: String },
     /// Frames as UDP datagrams (a Wi-Fi or Ethernet bench fleet): sent to
     /// every address in `peers`, received on `bind`. The clock is the
     /// system clock.
@@ -158,7 +160,6 @@ pub enum LinkToml {
 #[serde(deny_unknown_fields)]
 struct LinkFields {
     kind: String,
-    hub: Option<String>,
     bind: Option<String>,
     peers: Option<Vec<String>>,
     device: Option<PathBuf>,
@@ -175,8 +176,7 @@ impl TryFrom<LinkFields> for LinkToml {
 
     fn try_from(f: LinkFields) -> Result<LinkToml, String> {
         let kind = f.kind.clone();
-        let given: [(&str, bool); 10] = [
-            ("hub", f.hub.is_some()),
+        let given: [(&str, bool); 9] = [
             ("bind", f.bind.is_some()),
             ("peers", f.peers.is_some()),
             ("device", f.device.is_some()),
@@ -188,14 +188,11 @@ impl TryFrom<LinkFields> for LinkToml {
             ("reset_line", f.reset_line.is_some()),
         ];
         let keys: &[&str] = match kind.as_str() {
-            "sim-hub" => &["hub"],
             "udp" => &["bind", "peers"],
             "uart-modem" => &["device", "baud"],
             "sx126x" => &["spi", "gpio_chip", "busy_line", "dio1_line", "reset_line"],
             other => {
-                return Err(format!(
-                    "kind: {other:?} is not sim-hub, udp, uart-modem or sx126x"
-                ));
+                return Err(format!("kind: {other:?} is not udp, uart-modem or sx126x"));
             }
         };
         for (key, present) in given {
@@ -209,9 +206,6 @@ impl TryFrom<LinkFields> for LinkToml {
         let missing =
             |key: &str| format!("{key}: missing; kind = {kind:?} needs {}", keys.join(", "));
         Ok(match kind.as_str() {
-            "sim-hub" => LinkToml::SimHub {
-                hub: f.hub.ok_or_else(|| missing("hub"))?,
-            },
             "udp" => LinkToml::Udp {
                 bind: f.bind.ok_or_else(|| missing("bind"))?,
                 peers: f.peers.ok_or_else(|| missing("peers"))?,
@@ -373,7 +367,8 @@ pub struct BoatConfig {
     /// Join a mission under way instead of starting at step 0.
     pub join: bool,
     pub timing: Timing,
-    pub link: LinkToml,
+    /// The radio; `None` only in a simulator's boat process.
+    pub link: Option<LinkToml>,
     pub view: ViewConfig,
     /// The autopilot, when there is one.
     pub autopilot: Option<AutopilotLink>,
@@ -397,6 +392,13 @@ pub fn load(path: &Path) -> Result<BoatConfig, String> {
 /// to `base` (its folder).
 pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
     let raw: BoatToml = toml::from_str(text).map_err(|e| named(text, &e))?;
+    validate(raw, base)
+}
+
+/// Validates a `boat.toml` already read into its file form (a simulator's
+/// boats are built from the same form they would write), relative paths
+/// being relative to `base`.
+pub fn validate(raw: BoatToml, base: &Path) -> Result<BoatConfig, String> {
     // The key is never echoed, even when it is malformed.
     let bytes =
         hex::decode(&raw.fleet_key.0).map_err(|_| "fleet_key: not hex digits".to_string())?;
@@ -445,6 +447,18 @@ pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
     if raw.mission_steps == 0 {
         return Err("mission_steps: must be at least 1".into());
     }
+    // The mission's end must be a time: a step_ms so long that it is not
+    // would make the boat wait for a step that never comes.
+    if u64::from(raw.mission_steps)
+        .checked_mul(timing.step_ms)
+        .and_then(|d| d.checked_add(timing.t0_ms))
+        .is_none()
+    {
+        return Err(format!(
+            "timing.step_ms: {} ms × {} steps from t0_ms {} ends past the last representable millisecond; a step is minutes, not aeons",
+            timing.step_ms, raw.mission_steps, timing.t0_ms
+        ));
+    }
     let autopilot = raw.autopilot.as_ref().map(|a| {
         let d = AutopilotSettings::default();
         Ok::<_, String>(AutopilotLink {
@@ -475,12 +489,12 @@ pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
             return Err("autopilot.full_battery_steps: must be at least 1".into());
         }
     }
-    if let LinkToml::UartModem { baud: 0, .. } = raw.link {
+    if let Some(LinkToml::UartModem { baud: 0, .. }) = raw.link {
         return Err("link.baud: must be above 0 (the modem's serial speed, e.g. 9600)".into());
     }
     let real_radio = matches!(
         raw.link,
-        LinkToml::UartModem { .. } | LinkToml::Sx126x { .. }
+        Some(LinkToml::UartModem { .. } | LinkToml::Sx126x { .. })
     );
     let radio = match (&raw.radio, real_radio) {
         (Some(r), _) => Some(radio_settings(r)?),
@@ -489,7 +503,7 @@ pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
         }
         (None, false) => None,
     };
-    let real_link = !matches!(raw.link, LinkToml::SimHub { .. });
+    let real_link = raw.link.is_some();
     if real_link && timing.t0_ms == 0 {
         return Err(
             "timing.t0_ms: a boat on a real link needs the mission's start (Unix milliseconds, the same on every boat)"

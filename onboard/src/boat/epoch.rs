@@ -48,6 +48,8 @@ pub enum EpochError {
     Write { path: PathBuf, error: io::Error },
 }
 
+impl std::error::Error for EpochError {}
+
 impl std::fmt::Display for EpochError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {

@@ -126,14 +126,25 @@ pub struct EventLog {
     path: PathBuf,
 }
 
+/// The event log could not be opened for appending.
+#[derive(Debug, thiserror::Error)]
+#[error("event_log {}: {source}", path.display())]
+pub struct OpenError {
+    pub path: PathBuf,
+    pub source: std::io::Error,
+}
+
 impl EventLog {
     /// Opens `path` for appending (created if missing).
-    pub fn open(path: &Path) -> Result<EventLog, String> {
+    pub fn open(path: &Path) -> Result<EventLog, OpenError> {
         let file = OpenOptions::new()
             .create(true)
             .append(true)
             .open(path)
-            .map_err(|e| format!("event_log {}: {e}", path.display()))?;
+            .map_err(|source| OpenError {
+                path: path.to_path_buf(),
+                source,
+            })?;
         Ok(EventLog {
             file,
             path: path.to_path_buf(),

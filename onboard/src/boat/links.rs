@@ -189,3 +189,29 @@ pub fn open_sx126x(
         .map_err(|e| format!("link (sx126x on {}): {e}", spi.display()))?;
     Ok(radio)
 }
+
+#[cfg(feature = "drive")]
+mod counters {
+    use crate::boat::assemble::BoatRadio;
+
+    impl BoatRadio for super::UdpRadio {
+        fn counters(&self) -> String {
+            format!("udp send errors {}", self.send_errors)
+        }
+    }
+
+    impl<U> BoatRadio for crate::no_heap::radio::UartModem<U>
+    where
+        U: embedded_io::Read + embedded_io::ReadReady + embedded_io::Write,
+    {
+        fn counters(&self) -> String {
+            format!("{:?}", self.stats)
+        }
+    }
+
+    impl BoatRadio for super::LinuxSx126x {
+        fn counters(&self) -> String {
+            format!("{:?}", self.stats)
+        }
+    }
+}

@@ -18,11 +18,18 @@
 //! | [`links`] | `linux-hal` | UDP, a serial LoRa modem, an SX126x on spidev + GPIO |
 //! | [`sim_link`] | `sim-hub` | the simulator hub's datagrams (loopback missions only) |
 
+#[cfg(feature = "drive")]
+pub mod assemble;
 pub mod autopilot;
 pub mod config;
+#[cfg(feature = "drive")]
+pub mod drive;
 pub mod epoch;
+pub mod error;
 pub mod event_log;
 pub mod golden;
+#[cfg(feature = "drive")]
+pub mod journal;
 #[cfg(feature = "linux-hal")]
 pub mod links;
 pub mod map_file;
@@ -30,6 +37,13 @@ pub mod map_file;
 pub mod model;
 #[cfg(feature = "ort")]
 pub mod ort_runtime;
-#[cfg(feature = "sim-hub")]
-pub mod sim_link;
 mod toml_input;
+
+/// The agent as a boat runs it: the network under tract (or its fallback),
+/// a heap scratch buffer, a shared map.
+#[cfg(feature = "tract")]
+pub type BoatAgent = crate::no_heap::agent::Agent<
+    model::TractPolicy,
+    Vec<f32>,
+    std::sync::Arc<crate::no_heap::world::Map>,
+>;

@@ -7,24 +7,14 @@
 //! that fails verification, 2 invalid input (bad flags, key, frame, file).
 
 mod frame;
-mod log;
+mod logger;
 mod model;
 mod run;
-#[cfg(feature = "sim-hub")]
-mod sim_hub;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-
-/// The agent as the binary runs it: the network under tract (or its
-/// fallback), a heap scratch buffer, a shared map.
-type BoatAgent = onboard::no_heap::agent::Agent<
-    onboard::boat::model::TractPolicy,
-    Vec<f32>,
-    std::sync::Arc<onboard::no_heap::world::Map>,
->;
 
 #[derive(Parser)]
 #[command(
@@ -75,7 +65,7 @@ fn main() -> ExitCode {
         Command::Frame(cmd) => frame::run(cmd),
         Command::Inspect { model } => model::inspect(&model),
         Command::Run { config } => {
-            log::init();
+            logger::init();
             match run::run(&config) {
                 Ok(()) => Ok(()),
                 Err(message) => {

@@ -41,6 +41,8 @@ pub enum ConfigError {
     Launch,
 }
 
+impl core::error::Error for ConfigError {}
+
 impl core::fmt::Display for ConfigError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {

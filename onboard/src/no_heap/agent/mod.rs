@@ -273,6 +273,18 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
         self.finished
     }
 
+    /// How this boat's radio did in the last full step, by the rule its
+    /// Reports carry: failing when it tried and nothing went out, degraded
+    /// when anything was refused or failed.
+    pub fn radio_health(&self) -> RadioHealth {
+        self.own.radio
+    }
+
+    /// The rule this boat patrols on when its network cannot decide.
+    pub fn fallback_kind(&self) -> crate::no_heap::pilot::FallbackKind {
+        self.pilot.fallback_kind()
+    }
+
     fn event(&mut self, e: Event) {
         if self.events.is_full() {
             self.events.pop_front();

@@ -1,14 +1,17 @@
 //! The ports between the agent and the boat's hardware: the [`Radio`] that
-//! carries frames and the [`Vessel`] that knows where the boat is and takes
-//! its helm, in the shape of embedded-hal 1.0 (an [`ErrorType`] per driver,
-//! an error that says its [`ErrorKind`]).
+//! carries frames, the [`Vessel`] that knows where the boat is and takes
+//! its helm, and the [`Clock`] the boat's loop runs on, in the shape of
+//! embedded-hal 1.0 (an [`ErrorType`] per driver, an error that says its
+//! [`ErrorKind`]). [`memory`] holds the one in-memory radio and vessel.
 //!
 //! The agent and every driver depend on this module and on nothing of each
-//! other: a driver (`core::radio`, the boat's UDP, MAVLink and Linux links,
-//! the simulator's stand-ins) implements a port; the agent is generic over
-//! it. A driver keeps its own error type, wrapping the error of the bus or
+//! other: a driver (`no_heap::radio`, the boat's UDP, MAVLink and Linux
+//! links, the system clock, the simulator's lock-step hub) implements a
+//! port; the agent and the boat's loop are generic over it. A driver keeps its own error type, wrapping the error of the bus or
 //! socket beneath it, so nothing is discarded on the way up; the agent reads
 //! only the kind, to count and log it.
+
+pub mod memory;
 
 use protocol::{Cell, MAX_FRAME_LEN};
 
@@ -130,4 +133,23 @@ impl<T: Vessel + ?Sized> Vessel for &mut T {
     fn command(&mut self, waypoint: Cell) -> Result<(), Self::Error> {
         T::command(self, waypoint)
     }
+}
+
+/// The clock the boat's loop runs on: the fleet's shared time (the system
+/// clock, GNSS-disciplined, at sea; the simulator's time in a lock-step
+/// mission) and the wait between two polls of the agent.
+pub trait Clock: ErrorType {
+    /// Milliseconds on the shared clock now; `Ok(None)`: the clock has
+    /// stopped (the mission is over for this boat, or its simulator ended
+    /// it), and the loop ends.
+    fn now_ms(&mut self) -> Result<Option<u64>, Self::Error>;
+    /// Lets time pass after a poll that asked to be called again at
+    /// `next_ms` (`None`: the agent's mission is over). A real clock sleeps
+    /// until then, at most a short tick (the radio and the autopilot are
+    /// looked at between decisions); a simulated one hands the turn back
+    /// to its simulator.
+    fn wait(&mut self, next_ms: Option<u64>) -> Result<(), Self::Error>;
+    /// Whether `budget_ms` of real time has passed since `since_ms`: the
+    /// planner's wall-clock cap. A simulated clock never runs out.
+    fn out_of_time(&self, since_ms: u64, budget_ms: u64) -> bool;
 }

@@ -1,56 +1,21 @@
-//! What `onboard run` logs. Text lines through the `log` crate on stderr
-//! (levels, a `RUST_LOG` filter; under systemd each line carries its
-//! syslog priority for journald), the event log's JSON lines when
-//! `event_log` is set, and, for what changes the patrol, STATUSTEXT to the
-//! operator through the autopilot.
+//! What a boat logs: text lines through the `log` crate (the binary picks
+//! the logger: levels, a `RUST_LOG` filter, journald's priorities), the
+//! event log's JSON lines when `event_log` is set, and, for what changes
+//! the patrol, STATUSTEXT to the operator through the autopilot.
 
-use std::io::Write as _;
 use std::sync::Arc;
 
 use log::Level;
 use mavlink::dialects::ardupilotmega::MavSeverity;
-use onboard::boat::autopilot::operator::{agent_notice, autopilot_notice};
-use onboard::boat::autopilot::{Helm, MavlinkVessel};
-use onboard::boat::event_log::{End, EventLog, Record, Start, StepRecord};
-use onboard::no_heap::agent::{Event, Stats};
-use onboard::no_heap::fleet::PeerStatus;
-use onboard::no_heap::world::Map;
-use onboard::protocol::{Cell, Move};
+use protocol::{Cell, Move};
 
-use super::BoatAgent;
-
-/// The logger of `onboard run`: `RUST_LOG` filters (default `info`). On a
-/// terminal or a file each line is `TIME LEVEL text`; when stderr is the
-/// journal (systemd sets `JOURNAL_STREAM`), `<priority>text`: journald
-/// reads the priority and adds the time itself.
-pub fn init() {
-    let journal = std::env::var_os("JOURNAL_STREAM").is_some();
-    let mut builder =
-        env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info"));
-    if journal {
-        builder.format(|buf, r| {
-            let priority = match r.level() {
-                Level::Error => 3,
-                Level::Warn => 4,
-                Level::Info => 6,
-                Level::Debug | Level::Trace => 7,
-            };
-            writeln!(buf, "<{priority}>{}", r.args())
-        });
-    } else {
-        builder.format(|buf, r| {
-            writeln!(
-                buf,
-                "{} {:<5} {}",
-                buf.timestamp_millis(),
-                r.level(),
-                r.args()
-            )
-        });
-    }
-    // Only fails if a logger is already set (it is not).
-    let _ = builder.try_init();
-}
+use crate::boat::BoatAgent;
+use crate::boat::autopilot::operator::{agent_notice, autopilot_notice};
+use crate::boat::autopilot::{Helm, MavlinkVessel};
+use crate::boat::event_log::{End, EventLog, Record, Start, StepRecord};
+use crate::no_heap::agent::{Event, Stats};
+use crate::no_heap::fleet::PeerStatus;
+use crate::no_heap::world::Map;
 
 /// The log level of an operator severity.
 fn level(severity: MavSeverity) -> Level {
@@ -101,7 +66,7 @@ impl Journal {
         map: Arc<Map>,
         path: Option<&std::path::Path>,
         start: Start,
-    ) -> Result<Journal, String> {
+    ) -> Result<Journal, crate::boat::event_log::OpenError> {
         let events = path.map(EventLog::open).transpose()?;
         let mut journal = Journal {
             id: start.boat,

@@ -1,0 +1,46 @@
+//! The boat's errors on its way to sea: each prints one line naming the
+//! file or `boat.toml` key and what was expected (docs/inputs.md), and
+//! keeps the error beneath it as its source.
+
+use crate::boat::epoch::EpochError;
+use crate::boat::event_log::OpenError;
+use crate::boat::map_file::MapFileError;
+use crate::no_heap::agent::ConfigError;
+
+/// Why a boat could not be assembled or run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BoatError {
+    /// `boat.toml` refused: the message names the file and the key.
+    #[error("{0}")]
+    Config(String),
+    /// The map folder `boat.toml` names.
+    #[error(transparent)]
+    Map(#[from] MapFileError),
+    /// The epoch file could not be made durable.
+    #[error(transparent)]
+    Epoch(#[from] EpochError),
+    /// The agent refused its configuration.
+    #[error("boat {boat}: {source}")]
+    Agent { boat: u8, source: ConfigError },
+    /// The event log could not be opened.
+    #[error(transparent)]
+    EventLog(#[from] OpenError),
+    /// A link of `boat.toml` (`[link]`, `[autopilot]`) could not be opened;
+    /// the message names the key.
+    #[error("{0}")]
+    Link(String),
+    /// The mission's clock says it cannot run now.
+    #[error(
+        "timing.t0_ms: the mission ({steps} steps from {t0_ms} ms) ended at {end_ms} ms, before now ({now_ms} ms)"
+    )]
+    MissionOver {
+        steps: u32,
+        t0_ms: u64,
+        end_ms: u64,
+        now_ms: u64,
+    },
+    /// The lock-step hub or another clock failed.
+    #[error("clock: {0}")]
+    Clock(String),
+}
