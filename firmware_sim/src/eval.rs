@@ -208,3 +208,13 @@ impl EvalReport {
         )
     }
 }
+
+impl<'a> From<&'a EpisodeResult> for shore::plot::Maps<'a> {
+    fn from(e: &'a EpisodeResult) -> Self {
+        shore::plot::Maps {
+            trajectories: &e.trajectories,
+            final_idleness: &e.final_idleness,
+            final_visits: &e.final_visits,
+        }
+    }
+}

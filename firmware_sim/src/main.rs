@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand};
 use firmware_sim::channel::ChannelSpec;
@@ -15,8 +15,9 @@ use firmware_sim::env::{
 use firmware_sim::loopback::{Loopback, default_sim_boat, run_processes};
 use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
 use firmware_sim::sweep::{self, LossKind};
-use firmware_sim::{batteries, bench, eval, plot, policy, review};
+use firmware_sim::{batteries, bench, eval, policy};
 use onboard::no_heap::planner::PlannerConfig;
+use shore::plot;
 
 #[derive(Parser)]
 #[command(
@@ -49,62 +50,6 @@ enum Command {
     /// The same missions with batteries and without, seed for seed: the
     /// reward the batteries cost on each channel (a Markdown row each).
     Batteries(BatteriesArgs),
-    /// Map folders: `map import` makes one from a GIS outline.
-    #[command(subcommand)]
-    Map(MapCommand),
-    /// A mission from its boats' event logs (`event_log` in boat.toml):
-    /// the summary, and with --out review.json and the same SVG maps as
-    /// `mission --out`.
-    Review(ReviewArgs),
-}
-
-#[derive(Subcommand)]
-enum MapCommand {
-    /// A map folder (mask.csv, importance.csv, map.toml with [geo]) from a
-    /// lake outline: GeoJSON Polygon or MultiPolygon, WGS84, islands as holes.
-    Import(ImportArgs),
-}
-
-#[derive(Args)]
-struct ImportArgs {
-    /// The outline: GeoJSON (a geometry, feature or feature collection),
-    /// or an ESRI shapefile of polygons (FILE.shp, its .shx beside it).
-    #[arg(long)]
-    outline: PathBuf,
-    /// The cell size in metres.
-    #[arg(long)]
-    cell_size_m: f64,
-    /// The map folder to write.
-    #[arg(long)]
-    out: PathBuf,
-    /// The map's name (default: the folder's).
-    #[arg(long)]
-    name: Option<String>,
-    /// Sample points, CSV `lat,lon,value` a line: interpolated (inverse
-    /// distance squared) and normalised to [0, 1]; default uniform.
-    #[arg(long)]
-    importance: Option<PathBuf>,
-    /// Deploy points `LAT,LON;LAT,LON;…`, each snapped to the nearest water
-    /// cell; default up to eight shore cells spread around the lake.
-    #[arg(long)]
-    deploy: Option<String>,
-    /// The grid's north-west corner `LAT,LON` (to line up with another
-    /// survey); default the outline's north-west corner.
-    #[arg(long)]
-    origin: Option<String>,
-}
-
-#[derive(Args)]
-struct ReviewArgs {
-    /// The boats' map: a map folder, or the name of one under maps/.
-    #[arg(long, default_value = "ypacarai_14x10")]
-    map: String,
-    /// Folder for review.json, idleness.svg and visits.svg.
-    #[arg(long)]
-    out: Option<PathBuf>,
-    /// The event logs, one per boat.
-    #[arg(required = true)]
-    logs: Vec<PathBuf>,
 }
 
 #[derive(Args)]
@@ -358,7 +303,7 @@ struct BenchArgs {
 fn load(
     world: &WorldArgs,
 ) -> Result<(Arc<onboard::no_heap::world::Map>, String, EnvConfig), String> {
-    let file = firmware_sim::maps::load(&world.map).map_err(|e| e.to_string())?;
+    let file = shore::maps::load(&world.map).map_err(|e| e.to_string())?;
     let mut cfg = EnvConfig::paper(world.agents);
     cfg.batteries = world.battery;
     cfg.failure_probability = world.failure_probability;
@@ -514,7 +459,7 @@ fn rollout(args: RolloutArgs) -> Result<(), String> {
 
 /// The map of a mission (loaded once per command).
 fn fleet_map(fleet: &FleetArgs) -> Result<(Arc<onboard::no_heap::world::Map>, String), String> {
-    let file = firmware_sim::maps::load(&fleet.map).map_err(|e| e.to_string())?;
+    let file = shore::maps::load(&fleet.map).map_err(|e| e.to_string())?;
     Ok((Arc::from(file.map), file.name))
 }
 
@@ -574,7 +519,7 @@ fn run_any(
     });
     let loopback = Loopback {
         sim_boat: fleet.sim_boat.clone().unwrap_or_else(default_sim_boat),
-        map_dir: firmware_sim::maps::resolve(&fleet.map),
+        map_dir: shore::maps::resolve(&fleet.map),
         workdir,
         restart,
         mavlink: autopilot.mavlink,
@@ -665,127 +610,6 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn run_import(args: ImportArgs) -> Result<(), String> {
-    use firmware_sim::lake_import;
-    let started = Instant::now();
-    let shapefile = args
-        .outline
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("shp"));
-    let outline = if shapefile {
-        lake_import::outline_from_shapefile(&args.outline)
-    } else {
-        let text = std::fs::read_to_string(&args.outline)
-            .map_err(|e| format!("--outline {}: {e}", args.outline.display()))?;
-        lake_import::outline_from_geojson(&text)
-    }
-    .map_err(|e| format!("{}: {e}", args.outline.display()))?;
-    let importance = match &args.importance {
-        None => None,
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| format!("--importance {}: {e}", p.display()))?;
-            Some(lake_import::points_csv(&text).map_err(|e| format!("{}: {e}", p.display()))?)
-        }
-    };
-    let lat_lon = |flag: &str, pair: &str| -> Result<(f64, f64), String> {
-        pair.split_once(',')
-            .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)))
-            .filter(|&(a, b): &(f64, f64)| a.is_finite() && b.is_finite())
-            .ok_or_else(|| format!("{flag} {pair:?}: expected LAT,LON in degrees"))
-    };
-    let deploy = args
-        .deploy
-        .as_deref()
-        .map(|text| {
-            text.split(';')
-                .map(|pair| lat_lon("--deploy", pair))
-                .collect::<Result<Vec<_>, _>>()
-        })
-        .transpose()?;
-    let origin = args
-        .origin
-        .as_deref()
-        .map(|pair| lat_lon("--origin", pair))
-        .transpose()?;
-    let name = args.name.clone().unwrap_or_else(|| {
-        args.out
-            .file_name()
-            .map_or("lake".into(), |n| n.to_string_lossy().into_owned())
-    });
-    let spec = lake_import::ImportSpec {
-        name,
-        cell_size_m: args.cell_size_m,
-        importance,
-        deploy,
-        origin,
-    };
-    let lake = lake_import::rasterize(&outline, &spec)
-        .map_err(|e| format!("{}: {e}", args.outline.display()))?;
-    let written = lake_import::write(&args.out, &lake)?;
-    println!(
-        "imported {}: {}×{} cells of {} m, {} water ({:.2} km²), deploy {}, origin [{:.6}, {:.6}], in {:.2} s",
-        lake.name,
-        lake.rows,
-        lake.cols,
-        lake.cell_size_m,
-        lake.water_cells(),
-        lake_import::water_area_km2(&lake),
-        lake.deploy
-            .iter()
-            .map(|c| format!("({}, {})", c.row, c.col))
-            .collect::<Vec<_>>()
-            .join(" "),
-        lake.frame.origin_lat,
-        lake.frame.origin_lon,
-        started.elapsed().as_secs_f64()
-    );
-    for p in written {
-        eprintln!("wrote {}", p.display());
-    }
-    Ok(())
-}
-
-fn run_review(args: ReviewArgs) -> Result<(), String> {
-    let file = firmware_sim::maps::load(&args.map).map_err(|e| e.to_string())?;
-    let logs = args
-        .logs
-        .iter()
-        .map(|p| review::BoatLog::read(p))
-        .collect::<Result<Vec<_>, _>>()?;
-    let r = review::review(&file.map, &logs)?;
-    print!("{}", r.summary());
-    if let Some(dir) = &args.out {
-        let json = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
-        let start = logs.iter().min_by_key(|l| l.boat).map(|l| &l.starts[0]);
-        let policy = start.map_or_else(String::new, |s| match &s.model {
-            Some(m) => format!("model {m}"),
-            None => format!("{} fallback", s.fallback),
-        });
-        let caption = plot::Caption {
-            map: file.name.clone(),
-            policy: policy.clone(),
-            seed: None,
-            died_at: r.boats.iter().map(|b| b.died_at).collect(),
-        };
-        let title = format!(
-            "Mission on {} from its event logs: {} boats, {policy}",
-            file.name, r.agents
-        );
-        let summary = r.summary();
-        say_written(&plot::write_folder(
-            dir,
-            Some(("review.json", &json)),
-            &file.map,
-            &caption,
-            r.steps,
-            (&r).into(),
-            (&title, &summary),
-        )?);
-    }
-    Ok(())
-}
-
 fn run_sweep(args: SweepArgs) -> Result<(), String> {
     let mut kinds = vec![LossKind::Iid];
     if args.burst {
@@ -863,8 +687,6 @@ fn main() -> ExitCode {
         Command::Mission(args) => run_mission(args),
         Command::Sweep(args) => run_sweep(args),
         Command::Batteries(args) => run_batteries(args),
-        Command::Review(args) => run_review(args),
-        Command::Map(MapCommand::Import(args)) => run_import(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

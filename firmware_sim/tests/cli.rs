@@ -1,5 +1,7 @@
-//! The `firmware_sim` command line, run as a real process.
+//! The `firmware_sim` command line, run as a real process (and, on a
+//! simulated mission's logs, the `shore` binary beside it).
 
+use std::path::PathBuf;
 use std::process::Command;
 
 fn sim(args: &[&str]) -> std::process::Output {
@@ -7,6 +9,22 @@ fn sim(args: &[&str]) -> std::process::Output {
         .args(args)
         .output()
         .expect("firmware_sim runs")
+}
+
+/// The `shore` binary of the same build (`cargo test --workspace` builds
+/// it); `None`, said, when only this package was built (an error on CI).
+fn shore_binary() -> Option<PathBuf> {
+    let path = PathBuf::from(env!("CARGO_BIN_EXE_firmware_sim")).with_file_name("shore");
+    if path.is_file() {
+        return Some(path);
+    }
+    let message = format!(
+        "{} is not built (cargo test --workspace builds it)",
+        path.display()
+    );
+    assert!(std::env::var_os("CI").is_none(), "{message}");
+    eprintln!("SKIPPED: {message}");
+    None
 }
 
 #[test]
@@ -195,10 +213,19 @@ fn evaluate_runs_an_exported_model_with_tract_and_refuses_a_mismatched_one() {
     );
 }
 
-/// A process mission with `--out`, then `review` of the event logs its
-/// boats wrote: the same maps, byte for byte, and the same reward and μ.
+/// A process mission with `--out`, then `shore review` of the event logs
+/// its boats wrote: the same maps, byte for byte, and the same reward and μ.
 #[test]
 fn review_of_a_missions_event_logs_draws_the_missions_maps() {
+    let Some(shore) = shore_binary() else {
+        return;
+    };
+    let review = |args: &[&str]| {
+        Command::new(&shore)
+            .args(args)
+            .output()
+            .expect("shore runs")
+    };
     let dir = std::env::temp_dir().join(format!("lakepatrol-cli-review-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let (mission, reviewed) = (dir.join("mission"), dir.join("review"));
@@ -228,7 +255,7 @@ fn review_of_a_missions_event_logs_draws_the_missions_maps() {
         .collect();
     let mut args = vec!["review", "--out", reviewed.to_str().unwrap()];
     args.extend(logs.iter().map(String::as_str).rev());
-    let out = sim(&args);
+    let out = review(&args);
     let summary = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -269,7 +296,7 @@ fn review_of_a_missions_event_logs_draws_the_missions_maps() {
     assert_eq!(m["trajectories"], r["trajectories"]);
 
     // Refused by name: another map, the same boat twice, a broken line.
-    let out = sim(&["review", "--map", "ypacarai_58x38", &logs[0]]);
+    let out = review(&["review", "--map", "ypacarai_58x38", &logs[0]]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
@@ -277,14 +304,14 @@ fn review_of_a_missions_event_logs_draws_the_missions_maps() {
         err.contains("boat0.events.jsonl: written on a 14×10 map"),
         "{err}"
     );
-    let out = sim(&["review", &logs[1], &logs[1]]);
+    let out = review(&["review", &logs[1], &logs[1]]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("two logs of boat 1"), "{err}");
     let broken = dir.join("broken.jsonl");
     let mut text = std::fs::read_to_string(&logs[2]).unwrap();
     text.insert_str(text.find('\n').unwrap() + 1, "{\"kind\":\"step\"}\n");
     std::fs::write(&broken, text).unwrap();
-    let out = sim(&["review", broken.to_str().unwrap()]);
+    let out = review(&["review", broken.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(

@@ -237,7 +237,7 @@ mod loopback {
     use firmware_sim::loopback::{Loopback, default_sim_boat, run_processes};
     use firmware_sim::mission::MissionReport;
     use firmware_sim::mission::event_log_name;
-    use firmware_sim::review::{BoatLog, Review, review};
+    use shore::review::{BoatLog, Review, review};
 
     /// The mission reviewed from the boats' event logs is the mission the
     /// ground truth ran: the same trajectories, final maps, μ and reward,
@@ -274,7 +274,7 @@ mod loopback {
         );
         Loopback {
             sim_boat,
-            map_dir: firmware_sim::maps::repo_maps_dir().join("ypacarai_14x10"),
+            map_dir: shore::maps::repo_maps_dir().join("ypacarai_14x10"),
             workdir: std::env::temp_dir()
                 .join(format!("lakepatrol-loopback-{}-{name}", std::process::id())),
             restart,
@@ -392,7 +392,7 @@ mod loopback {
         let map = common::load_map("trefoil_lake");
         let spec = MissionSpec::new(3, PolicySpec::Baseline(FallbackKind::Greedy), 2);
         let mut lb = loopback("imported", None);
-        lb.map_dir = firmware_sim::maps::repo_maps_dir().join("trefoil_lake");
+        lb.map_dir = shore::maps::repo_maps_dir().join("trefoil_lake");
         lb.mavlink = true;
         let r = run_processes(map.clone(), &spec, &lb).unwrap();
         let inprocess = run_inprocess(map.clone(), &spec).unwrap();

@@ -564,11 +564,9 @@ fn the_kept_image_is_the_image_painted_from_scratch() {
     let maps = [
         common::map14(),
         Arc::from(
-            onboard::boat::map_file::load(
-                &firmware_sim::maps::repo_maps_dir().join("ypacarai_58x38"),
-            )
-            .unwrap()
-            .map,
+            onboard::boat::map_file::load(&shore::maps::repo_maps_dir().join("ypacarai_58x38"))
+                .unwrap()
+                .map,
         ),
     ];
     for map in maps {

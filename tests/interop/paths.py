@@ -1,5 +1,5 @@
 """Where the interop tests find the repository and the `onboard` and
-`firmware_sim` binaries."""
+`shore` binaries."""
 
 import os
 from pathlib import Path
@@ -17,6 +17,6 @@ def onboard_binary():
     return os.environ.get("LAKEPATROL_ONBOARD") or _debug_binary("onboard")
 
 
-def firmware_sim_binary():
-    """The debug build of `firmware_sim` under the cargo target dir."""
-    return _debug_binary("firmware_sim")
+def shore_binary():
+    """The debug build of `shore` under the cargo target dir."""
+    return _debug_binary("shore")

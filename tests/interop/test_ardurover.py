@@ -25,7 +25,7 @@ from pathlib import Path
 import pytest
 from boat import one_boat_toml
 from grid import Grid, free_udp_port, water
-from paths import REPO, firmware_sim_binary, onboard_binary
+from paths import REPO, onboard_binary, shore_binary
 from pymavlink import mavutil
 
 ARDUROVER = os.environ.get("LAKEPATROL_ARDUROVER")
@@ -282,7 +282,7 @@ def test_a_patrol_on_the_real_firmware_holds_disarms_blacks_out_and_says_farewel
     # with the simulator's tools: its cells at the starts of steps 2..4 are
     # where the firmware had the rover at the ends of steps 1..3.
     review = subprocess.run(
-        [firmware_sim_binary(), "review", "--map", str(lake), "--out", str(tmp_path / "review"),
+        [shore_binary(), "review", "--map", str(lake), "--out", str(tmp_path / "review"),
          str(tmp_path / "boat.events.jsonl")],
         capture_output=True, text=True, timeout=60,
     )

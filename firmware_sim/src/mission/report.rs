@@ -69,9 +69,9 @@ pub struct MissionReport {
     pub final_visits: Vec<u8>,
 }
 
-impl<'a> From<&'a MissionReport> for crate::plot::Maps<'a> {
+impl<'a> From<&'a MissionReport> for shore::plot::Maps<'a> {
     fn from(r: &'a MissionReport) -> Self {
-        crate::plot::Maps {
+        shore::plot::Maps {
             trajectories: &r.trajectories,
             final_idleness: &r.final_idleness,
             final_visits: &r.final_visits,

@@ -9,7 +9,7 @@ use onboard::no_heap::world::Map;
 /// A shipped map by name.
 pub fn load_map(name: &str) -> Arc<Map> {
     Arc::from(
-        firmware_sim::maps::load(name)
+        shore::maps::load(name)
             .unwrap_or_else(|e| panic!("map {name}: {e}"))
             .map,
     )

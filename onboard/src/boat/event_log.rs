@@ -1,7 +1,7 @@
 //! The boat's event log: one JSON object a line (JSON Lines), appended and
 //! flushed a record at a time, so a power cut loses at most the line being
 //! written. What a boat did at sea is reviewed from it with the same tools
-//! as a simulated mission (`firmware_sim review`).
+//! as a simulated mission (`shore review`).
 //!
 //! Records, each with its `kind`:
 //! - `start`: a boot of the process (a reboot appends another);

@@ -10,8 +10,6 @@ use onboard::no_heap::world::observation::AGENT_COLOURS;
 use plotters::prelude::*;
 use protocol::Cell;
 
-use crate::eval::EpisodeResult;
-
 const LAND: RGBColor = RGBColor(153, 102, 51);
 /// The title band above the map, the panel right of it (scale and
 /// legend), and the band below it (the distance bar).
@@ -237,16 +235,6 @@ pub struct Maps<'a> {
     pub trajectories: &'a [Vec<Cell>],
     pub final_idleness: &'a [u32],
     pub final_visits: &'a [u8],
-}
-
-impl<'a> From<&'a EpisodeResult> for Maps<'a> {
-    fn from(e: &'a EpisodeResult) -> Self {
-        Maps {
-            trajectories: &e.trajectories,
-            final_idleness: &e.final_idleness,
-            final_visits: &e.final_visits,
-        }
-    }
 }
 
 /// Writes `idleness.svg` (final W / max W, white = just sampled) and

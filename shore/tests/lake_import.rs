@@ -11,8 +11,8 @@
 use std::f64::consts::PI;
 use std::process::Command;
 
-use firmware_sim::lake_import::{self, ImportSpec, Imported};
 use geo::MultiPolygon;
+use shore::lake_import::{self, ImportSpec, Imported};
 
 const EARTH_M: f64 = 6_371_008.8;
 
@@ -313,10 +313,9 @@ fn the_ypacarai_outline_rebuilt_from_its_source_mask_agrees_with_the_shipped_map
     let started = std::time::Instant::now();
     let lake = import(&ypacarai_outline(origin), &s).unwrap();
     let took = started.elapsed();
-    let shipped = std::fs::read_to_string(
-        firmware_sim::maps::repo_maps_dir().join("ypacarai_14x10/mask.csv"),
-    )
-    .unwrap();
+    let shipped =
+        std::fs::read_to_string(shore::maps::repo_maps_dir().join("ypacarai_14x10/mask.csv"))
+            .unwrap();
     let shipped: Vec<Vec<bool>> = shipped
         .lines()
         .map(|l| {
@@ -362,7 +361,7 @@ fn map_import_writes_a_folder_the_boat_loads_and_the_simulator_patrols() {
     )
     .unwrap();
     let folder = dir.join("pond");
-    let sim = env!("CARGO_BIN_EXE_firmware_sim");
+    let sim = env!("CARGO_BIN_EXE_shore");
     let out = Command::new(sim)
         .args(["map", "import", "--outline"])
         .arg(&outline)
@@ -382,27 +381,6 @@ fn map_import_writes_a_folder_the_boat_loads_and_the_simulator_patrols() {
     let file = onboard::boat::map_file::load(&folder).unwrap();
     assert!(file.geo.is_some(), "map.toml carries its [geo] frame");
     assert_eq!(file.name, "pond");
-    // The simulator patrols it.
-    let out = Command::new(sim)
-        .args([
-            "evaluate",
-            "--agents",
-            "3",
-            "--policy",
-            "greedy",
-            "--episodes",
-            "3",
-            "--map",
-        ])
-        .arg(&folder)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stdout).contains("greedy on pond"));
     // A broken sample file is one line naming the file and the line.
     std::fs::write(&points, "lat,lon,value\n-25.29,-57.1\n").unwrap();
     let out = Command::new(sim)

@@ -403,7 +403,7 @@ pub fn write(dir: &Path, lake: &Imported) -> Result<Vec<PathBuf>, String> {
         .map(|c| format!("[{}, {}]", c.row, c.col))
         .collect();
     let toml = format!(
-        "# lakepatrol map, imported from an outline by `firmware_sim map import`\n\
+        "# lakepatrol map, imported from an outline by `shore map import`\n\
          name = {name:?}\n\
          cell_size_m = {size:?}\n\
          deploy = [{deploy}]\n\n\
@@ -436,4 +436,73 @@ pub fn write(dir: &Path, lake: &Imported) -> Result<Vec<PathBuf>, String> {
 /// Area of the water cells, km².
 pub fn water_area_km2(lake: &Imported) -> f64 {
     lake.water_cells() as f64 * (lake.cell_size_m / 1000.0).powi(2)
+}
+
+/// What `shore map import` is asked for: the outline file (GeoJSON, or a
+/// shapefile by its `.shp` extension), the sample points' CSV if any, the
+/// import's settings and the folder to write.
+#[derive(Debug, Clone)]
+pub struct ImportRequest {
+    pub outline: PathBuf,
+    pub importance: Option<PathBuf>,
+    pub name: String,
+    pub cell_size_m: f64,
+    pub deploy: Option<Vec<(f64, f64)>>,
+    pub origin: Option<(f64, f64)>,
+    pub out: PathBuf,
+}
+
+/// Reads the request's files, lays the grid and writes the map folder;
+/// returns the lake and the paths written. Every error names its file.
+pub fn import(req: &ImportRequest) -> Result<(Imported, Vec<PathBuf>), String> {
+    let shapefile = req
+        .outline
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("shp"));
+    let outline = if shapefile {
+        outline_from_shapefile(&req.outline)
+    } else {
+        let text = std::fs::read_to_string(&req.outline)
+            .map_err(|e| format!("--outline {}: {e}", req.outline.display()))?;
+        outline_from_geojson(&text)
+    }
+    .map_err(|e| format!("{}: {e}", req.outline.display()))?;
+    let importance = match &req.importance {
+        None => None,
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| format!("--importance {}: {e}", p.display()))?;
+            Some(points_csv(&text).map_err(|e| format!("{}: {e}", p.display()))?)
+        }
+    };
+    let spec = ImportSpec {
+        name: req.name.clone(),
+        cell_size_m: req.cell_size_m,
+        importance,
+        deploy: req.deploy.clone(),
+        origin: req.origin,
+    };
+    let lake = rasterize(&outline, &spec).map_err(|e| format!("{}: {e}", req.outline.display()))?;
+    let written = write(&req.out, &lake)?;
+    Ok((lake, written))
+}
+
+/// One line on the lake imported: its grid, water, deploy cells and origin.
+pub fn summary(lake: &Imported) -> String {
+    format!(
+        "imported {}: {}×{} cells of {} m, {} water ({:.2} km²), deploy {}, origin [{:.6}, {:.6}]",
+        lake.name,
+        lake.rows,
+        lake.cols,
+        lake.cell_size_m,
+        lake.water_cells(),
+        water_area_km2(lake),
+        lake.deploy
+            .iter()
+            .map(|c| format!("({}, {})", c.row, c.col))
+            .collect::<Vec<_>>()
+            .join(" "),
+        lake.frame.origin_lat,
+        lake.frame.origin_lon,
+    )
 }

@@ -340,7 +340,7 @@ impl<'a> From<&'a Review> for crate::plot::Maps<'a> {
 }
 
 impl Review {
-    /// The summary `firmware_sim review` prints.
+    /// The summary `shore review` prints.
     pub fn summary(&self) -> String {
         let mut out = String::new();
         let _ = writeln!(
@@ -391,4 +391,42 @@ impl Review {
         }
         out
     }
+}
+
+/// Writes a review's folder into `dir`: `review.json`, the idleness and
+/// visit maps and `index.html`, titled with the map `map_name` and the
+/// boats' policy as their logs name it. Returns the paths written.
+pub fn write_folder(
+    dir: &Path,
+    map_name: &str,
+    map: &Map,
+    r: &Review,
+    logs: &[BoatLog],
+) -> Result<Vec<PathBuf>, String> {
+    let json = serde_json::to_string_pretty(r).map_err(|e| e.to_string())?;
+    let start = logs.iter().min_by_key(|l| l.boat).map(|l| &l.starts[0]);
+    let policy = start.map_or_else(String::new, |s| match &s.model {
+        Some(m) => format!("model {m}"),
+        None => format!("{} fallback", s.fallback),
+    });
+    let caption = crate::plot::Caption {
+        map: map_name.to_string(),
+        policy: policy.clone(),
+        seed: None,
+        died_at: r.boats.iter().map(|b| b.died_at).collect(),
+    };
+    let title = format!(
+        "Mission on {map_name} from its event logs: {} boats, {policy}",
+        r.agents
+    );
+    let summary = r.summary();
+    crate::plot::write_folder(
+        dir,
+        Some(("review.json", &json)),
+        map,
+        &caption,
+        r.steps,
+        r.into(),
+        (&title, &summary),
+    )
 }

@@ -1,0 +1,16 @@
+//! The shore side of a fleet: what a crew runs on a laptop by the lake.
+//! [`lake_import`] makes a map folder from a GIS outline; [`review`] draws
+//! a mission from its boats' event logs; [`plot`] draws a mission's
+//! pictures (the simulator draws its missions with it too); [`maps`] finds
+//! a map folder by name. The station that receives the boats' samples and
+//! sends them commands will live here as well.
+//!
+//! May use: `std`, files, the boat's std library (`onboard::boat`: map
+//! folders, event logs) and its no-heap rules (replaying a mission's
+//! reward). May not: simulate (the ground truth is `firmware_sim`'s) or
+//! hold a rule of the lake of its own.
+
+pub mod lake_import;
+pub mod maps;
+pub mod plot;
+pub mod review;

@@ -1,0 +1,159 @@
+//! `shore`: the crew's tools on the shore. Thin: flags become a validated
+//! request, the work is in the library, the result is printed. Exit
+//! codes: 0 success, 2 invalid input (said in one line on stderr).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Args, Parser, Subcommand};
+use shore::{lake_import, maps, review};
+
+#[derive(Parser)]
+#[command(
+    name = "shore",
+    version,
+    about = "lakepatrol on the shore: import a lake, review a mission from its boats' logs",
+    after_help = "Exit codes: 0 success; 2 invalid input (bad flags or files), said in one line on stderr. Every input and its errors: docs/inputs.md."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Map folders: `map import` makes one from a GIS outline.
+    #[command(subcommand)]
+    Map(MapCommand),
+    /// A mission from its boats' event logs (`event_log` in boat.toml):
+    /// the summary, and with --out review.json, the idleness and visit
+    /// maps and index.html, as `firmware_sim mission --out` draws them.
+    Review(ReviewArgs),
+}
+
+#[derive(Subcommand)]
+enum MapCommand {
+    /// A map folder (mask.csv, importance.csv, map.toml with [geo]) from a
+    /// lake outline: GeoJSON Polygon or MultiPolygon, WGS84, islands as holes.
+    Import(ImportArgs),
+}
+
+/// `LAT,LON` in degrees.
+fn lat_lon(pair: &str) -> Result<(f64, f64), String> {
+    pair.split_once(',')
+        .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)))
+        .filter(|&(a, b): &(f64, f64)| a.is_finite() && b.is_finite())
+        .ok_or_else(|| format!("{pair:?}: expected LAT,LON in degrees"))
+}
+
+/// `LAT,LON;LAT,LON;…`.
+fn lat_lons(text: &str) -> Result<Vec<(f64, f64)>, String> {
+    text.split(';').map(lat_lon).collect()
+}
+
+#[derive(Args)]
+struct ImportArgs {
+    /// The outline: GeoJSON (a geometry, feature or feature collection),
+    /// or an ESRI shapefile of polygons (FILE.shp, its .shx beside it).
+    #[arg(long)]
+    outline: PathBuf,
+    /// The cell size in metres.
+    #[arg(long)]
+    cell_size_m: f64,
+    /// The map folder to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// The map's name (default: the folder's).
+    #[arg(long)]
+    name: Option<String>,
+    /// Sample points, CSV `lat,lon,value` a line: interpolated (inverse
+    /// distance squared) and normalised to [0, 1]; default uniform.
+    #[arg(long)]
+    importance: Option<PathBuf>,
+    /// Deploy points `LAT,LON;LAT,LON;…`, each snapped to the nearest water
+    /// cell; default up to eight shore cells spread around the lake.
+    #[arg(long, value_parser = lat_lons)]
+    deploy: Option<Vec<(f64, f64)>>,
+    /// The grid's north-west corner `LAT,LON` (to line up with another
+    /// survey); default the outline's north-west corner.
+    #[arg(long, value_parser = lat_lon)]
+    origin: Option<(f64, f64)>,
+}
+
+#[derive(Args)]
+struct ReviewArgs {
+    /// The boats' map: a map folder, or the name of one under maps/.
+    #[arg(long, default_value = "ypacarai_14x10")]
+    map: String,
+    /// Folder for review.json, idleness.svg, visits.svg and index.html.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// The event logs, one per boat.
+    #[arg(required = true)]
+    logs: Vec<PathBuf>,
+}
+
+fn run_import(args: ImportArgs) -> Result<(), String> {
+    let started = Instant::now();
+    let name = args.name.clone().unwrap_or_else(|| {
+        args.out
+            .file_name()
+            .map_or("lake".into(), |n| n.to_string_lossy().into_owned())
+    });
+    let request = lake_import::ImportRequest {
+        outline: args.outline,
+        importance: args.importance,
+        name,
+        cell_size_m: args.cell_size_m,
+        deploy: args.deploy,
+        origin: args.origin,
+        out: args.out,
+    };
+    let (lake, written) = lake_import::import(&request)?;
+    println!(
+        "{}, in {:.2} s",
+        lake_import::summary(&lake),
+        started.elapsed().as_secs_f64()
+    );
+    say_written(&written);
+    Ok(())
+}
+
+fn run_review(args: ReviewArgs) -> Result<(), String> {
+    let file = maps::load(&args.map).map_err(|e| e.to_string())?;
+    let logs = args
+        .logs
+        .iter()
+        .map(|p| review::BoatLog::read(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let r = review::review(&file.map, &logs)?;
+    print!("{}", r.summary());
+    if let Some(dir) = &args.out {
+        say_written(&review::write_folder(
+            dir, &file.name, &file.map, &r, &logs,
+        )?);
+    }
+    Ok(())
+}
+
+/// Says each file written, on stderr.
+fn say_written(paths: &[PathBuf]) {
+    for p in paths {
+        eprintln!("wrote {}", p.display());
+    }
+}
+
+fn main() -> ExitCode {
+    let result = match Cli::parse().command {
+        Command::Map(MapCommand::Import(args)) => run_import(args),
+        Command::Review(args) => run_review(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("shore: {message}");
+            ExitCode::from(2)
+        }
+    }
+}
