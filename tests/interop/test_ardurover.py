@@ -3,7 +3,7 @@ software-in-the-loop build), on loopback only.
 
 The firmware is not part of the project: `$LAKEPATROL_ARDUROVER` names the
 `ardurover` binary (its `rover.parm` beside it). Without it every test here
-is skipped, and says so. A ground station is played by pymavlink on the
+is skipped, and says so (under `CI=true` the module fails instead). A ground station is played by pymavlink on the
 firmware's GCS port (TCP 5760 + 10·instance): it changes modes, disarms,
 drains the battery, plays a second vehicle, and reads what the boat sends
 the operator (STATUSTEXT, NAMED_VALUE_INT), as Mission Planner would.
@@ -29,6 +29,12 @@ from paths import REPO, onboard_binary, shore_binary
 from pymavlink import mavutil
 
 ARDUROVER = os.environ.get("LAKEPATROL_ARDUROVER")
+if not ARDUROVER and os.environ.get("CI", "").lower() == "true":
+    # On CI a missing firmware is a broken machine, not a test to skip.
+    pytest.fail(
+        "CI=true and $LAKEPATROL_ARDUROVER is not set: the ArduPilot Rover SITL these tests fly is missing",
+        pytrace=False,
+    )
 if not ARDUROVER:
     print("tests/interop/test_ardurover.py: SKIPPED, $LAKEPATROL_ARDUROVER is not set (no ArduPilot SITL)")
 pytestmark = pytest.mark.skipif(
