@@ -90,3 +90,32 @@ pub fn table_rows(policy: &str, points: &[BatteryPoint]) -> String {
     }
     out
 }
+
+/// The policy as the table names it: a model by its file's stem (as
+/// `compare` does), a baseline by its name, `+planner:I` when the planner
+/// decides.
+pub fn policy_label(policy: &crate::policy::PolicyName, planner: Option<u32>) -> String {
+    use crate::policy::PolicyName;
+    let (mut name, budget) = match policy {
+        PolicyName::Model { path, planner } => (
+            path.file_stem()
+                .unwrap_or(path.as_os_str())
+                .to_string_lossy()
+                .into_owned(),
+            planner.map(|c| c.iterations),
+        ),
+        PolicyName::LawnMower => ("lawnmower".into(), None),
+        PolicyName::Greedy => ("greedy".into(), None),
+        PolicyName::Random => ("random".into(), None),
+        PolicyName::Rollout(k) => (format!("rollout:{k}"), None),
+        // The planner's warm start is greedy; a carried plan says so.
+        PolicyName::Planner { config, carry } => (
+            if *carry { "greedy-carry" } else { "greedy" }.into(),
+            Some(config.iterations),
+        ),
+    };
+    if let Some(iterations) = planner.or(budget) {
+        name += &format!("+planner:{iterations}");
+    }
+    name
+}

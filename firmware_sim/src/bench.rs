@@ -24,6 +24,24 @@ pub struct BenchResult {
     pub agent_steps_per_second: f64,
 }
 
+impl BenchResult {
+    /// The measurement in one line, as `firmware_sim bench` prints it.
+    pub fn line(&self, observe: bool) -> String {
+        format!(
+            "{} boats, {}: {:.2} M agent-steps/s ({} env steps in {:.2} s)",
+            self.agents,
+            if observe {
+                "step + observation"
+            } else {
+                "step only"
+            },
+            self.agent_steps_per_second / 1e6,
+            self.env_steps,
+            self.seconds
+        )
+    }
+}
+
 /// Steps one environment for about `duration`, resetting it after each
 /// mission; `observe` also writes the shared observation every step.
 pub fn throughput(

@@ -218,3 +218,36 @@ impl<'a> From<&'a EpisodeResult> for shore::plot::Maps<'a> {
         }
     }
 }
+
+impl EvalReport {
+    /// Writes the best episode's pictures and `index.html` into `dir`, on
+    /// `map` (its name in the report) with idleness capped at `max_w`.
+    pub fn write_best(
+        &self,
+        dir: &std::path::Path,
+        map: &onboard::no_heap::world::Map,
+        max_w: u32,
+    ) -> Result<Vec<std::path::PathBuf>, String> {
+        let best = &self.best;
+        let caption = shore::plot::Caption {
+            map: self.map.clone(),
+            policy: self.policy.clone(),
+            seed: Some(best.seed),
+            died_at: best.died_at.clone(),
+        };
+        let title = format!(
+            "{} on {}: the best of {} episodes (episode {}, R {:.2})",
+            self.policy, self.map, self.episodes, best.index, best.reward
+        );
+        let summary = format!("{}\n{}\n", EvalReport::TABLE_HEADER, self.table_row());
+        shore::plot::write_folder(
+            dir,
+            None,
+            map,
+            &caption,
+            max_w,
+            best.into(),
+            (&title, &summary),
+        )
+    }
+}

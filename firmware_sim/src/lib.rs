@@ -28,5 +28,6 @@ pub mod loopback;
 #[cfg(feature = "missions")]
 pub mod mission;
 pub mod policy;
+pub mod rollout;
 #[cfg(feature = "missions")]
 pub mod sweep;

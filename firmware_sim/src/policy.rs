@@ -333,36 +333,165 @@ fn planner_config(budget: &str) -> Option<PlannerConfig> {
     parts.next().is_none().then_some(config)
 }
 
-/// A baseline by name: `lawnmower`, `greedy`, `random`, `rollout` (the
-/// ground-truth rollout planner, [`RolloutPolicy::DEFAULT_SAMPLES`]
-/// rollouts per move; `rollout:K` for K, at least one) or `planner` (the
-/// boat's fleet planner at its default budget; `planner:I` for I
-/// iterations, `planner:I:H` looking H steps ahead, `planner:I:H:D` step k
-/// weighted D^k); `planner-carry` and `planner-carry:…` the same planner
-/// with its plan carried from step to step ([`PlannerPolicy::carrying`]).
-pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
-    if let Some(budget) = name.strip_prefix("planner-carry:") {
-        return planner_config(budget)
-            .map(|c| Box::new(PlannerPolicy::carrying(c)) as Box<dyn SimPolicy>);
-    }
-    if let Some(budget) = name.strip_prefix("planner:") {
-        return planner_config(budget)
-            .map(|c| Box::new(PlannerPolicy::new(c)) as Box<dyn SimPolicy>);
-    }
-    if let Some(k) = name.strip_prefix("rollout:") {
-        return match k.parse::<u64>() {
-            Ok(k) if k >= 1 => Some(Box::new(RolloutPolicy::new(k))),
-            _ => None,
+/// A policy as every command names it (`--policy`, `--policies`,
+/// `--references`): the one grammar.
+///
+/// * `lawnmower` (also `lawn-mower`, `lmt`), `greedy`: the boat's fallbacks;
+/// * `random`: a uniformly random move per boat;
+/// * `rollout[:K]`: the ground-truth rollout planner, K rollouts a move
+///   (default [`RolloutPolicy::DEFAULT_SAMPLES`]; a yardstick on the truth,
+///   not a boat);
+/// * `planner[:I[:H[:D]]]`: the boat's fleet planner, greedy its warm start
+///   (I iterations, H steps ahead, step k weighted D^k);
+///   `planner-carry[:…]`: the same with its last plan carried on (the
+///   trainer's teacher, not a boat);
+/// * `FILE.onnx`: an exported model; `FILE.onnx+planner[:I[:H[:D]]]`: the
+///   planner with the network's move a second warm start, as a boat with
+///   a model and `[pilot] planner = true` decides.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PolicyName {
+    LawnMower,
+    Greedy,
+    Random,
+    Rollout(u64),
+    Planner {
+        config: PlannerConfig,
+        carry: bool,
+    },
+    Model {
+        path: std::path::PathBuf,
+        planner: Option<PlannerConfig>,
+    },
+}
+
+/// What [`PolicyName`] accepts, for its errors.
+pub const POLICY_GRAMMAR: &str = "lawnmower, greedy, random, rollout[:SAMPLES ≥ 1], planner[:ITERATIONS[:HORIZON ≥ 1[:DISCOUNT in (0, 1]]]], planner-carry[:…], a FILE.onnx or FILE.onnx+planner[:…]";
+
+impl std::str::FromStr for PolicyName {
+    type Err = String;
+
+    fn from_str(name: &str) -> Result<PolicyName, String> {
+        let unknown = || format!("{name:?} is not a policy: expected {POLICY_GRAMMAR}");
+        let budget = |rest: &str| -> Result<PlannerConfig, String> {
+            match rest.strip_prefix(':') {
+                None if rest.is_empty() => Ok(PlannerConfig::default()),
+                Some(b) => planner_config(b).ok_or_else(unknown),
+                None => Err(unknown()),
+            }
         };
+        if let Some((model, planner)) = name.split_once("+planner")
+            && model.ends_with(".onnx")
+        {
+            return Ok(PolicyName::Model {
+                path: model.into(),
+                planner: Some(budget(planner)?),
+            });
+        }
+        if name.ends_with(".onnx") {
+            return Ok(PolicyName::Model {
+                path: name.into(),
+                planner: None,
+            });
+        }
+        if let Some(rest) = name.strip_prefix("planner-carry") {
+            return Ok(PolicyName::Planner {
+                config: budget(rest)?,
+                carry: true,
+            });
+        }
+        if let Some(rest) = name.strip_prefix("planner") {
+            return Ok(PolicyName::Planner {
+                config: budget(rest)?,
+                carry: false,
+            });
+        }
+        if let Some(rest) = name.strip_prefix("rollout") {
+            return match rest.strip_prefix(':') {
+                None if rest.is_empty() => Ok(PolicyName::Rollout(RolloutPolicy::DEFAULT_SAMPLES)),
+                Some(k) => match k.parse::<u64>() {
+                    Ok(k) if k >= 1 => Ok(PolicyName::Rollout(k)),
+                    _ => Err(unknown()),
+                },
+                None => Err(unknown()),
+            };
+        }
+        match onboard::no_heap::pilot::FallbackKind::from_name(name) {
+            Some(onboard::no_heap::pilot::FallbackKind::LawnMower) => Ok(PolicyName::LawnMower),
+            Some(onboard::no_heap::pilot::FallbackKind::Greedy) => Ok(PolicyName::Greedy),
+            None if name == "random" => Ok(PolicyName::Random),
+            None => Err(unknown()),
+        }
     }
-    match name {
-        "lawnmower" | "lawn-mower" | "lmt" => Some(Box::new(LawnMowerPolicy::default())),
-        "greedy" => Some(Box::new(GreedyPolicy)),
-        "random" => Some(Box::new(RandomPolicy::default())),
-        "rollout" => Some(Box::new(RolloutPolicy::new(RolloutPolicy::DEFAULT_SAMPLES))),
-        "planner" => Some(Box::new(PlannerPolicy::new(PlannerConfig::default()))),
-        "planner-carry" => Some(Box::new(PlannerPolicy::carrying(PlannerConfig::default()))),
-        _ => None,
+}
+
+impl PolicyName {
+    /// The policy on `env`'s map and fleet (a model is checked against them).
+    pub fn build(&self, env: &Env) -> Result<Box<dyn SimPolicy>, String> {
+        Ok(match self {
+            PolicyName::LawnMower => Box::<LawnMowerPolicy>::default(),
+            PolicyName::Greedy => Box::new(GreedyPolicy),
+            PolicyName::Random => Box::<RandomPolicy>::default(),
+            PolicyName::Rollout(k) => Box::new(RolloutPolicy::new(*k)),
+            PolicyName::Planner {
+                config,
+                carry: false,
+            } => Box::new(PlannerPolicy::new(*config)),
+            PolicyName::Planner {
+                config,
+                carry: true,
+            } => Box::new(PlannerPolicy::carrying(*config)),
+            PolicyName::Model { path, planner } => {
+                let model =
+                    ModelPolicy::load(path, env).map_err(|e| format!("{}: {e}", path.display()))?;
+                match planner {
+                    Some(config) => Box::new(model.with_planner(*config)),
+                    None => Box::new(model),
+                }
+            }
+        })
+    }
+
+    /// With the fleet planner deciding at `iterations` a decision (the
+    /// `--planner I` flag): a model or greedy becomes its warm start; the
+    /// other policies cannot be one.
+    pub fn with_planner(self, iterations: u32) -> Result<PolicyName, String> {
+        let config = PlannerConfig {
+            iterations,
+            ..PlannerConfig::default()
+        };
+        match self {
+            PolicyName::Model {
+                path,
+                planner: None,
+            } => Ok(PolicyName::Model {
+                path,
+                planner: Some(config),
+            }),
+            PolicyName::Greedy => Ok(PolicyName::Planner {
+                config,
+                carry: false,
+            }),
+            other => Err(format!(
+                "--planner with --policy {other:?}: expected a FILE.onnx or greedy as the planner's warm start"
+            )),
+        }
+    }
+}
+
+/// A baseline by name (any [`PolicyName`] but a model), for callers that
+/// have no environment yet.
+pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
+    match name.parse::<PolicyName>().ok()? {
+        PolicyName::Model { .. } => None,
+        PolicyName::LawnMower => Some(Box::<LawnMowerPolicy>::default()),
+        PolicyName::Greedy => Some(Box::new(GreedyPolicy)),
+        PolicyName::Random => Some(Box::<RandomPolicy>::default()),
+        PolicyName::Rollout(k) => Some(Box::new(RolloutPolicy::new(k))),
+        PolicyName::Planner { config, carry } => Some(if carry {
+            Box::new(PlannerPolicy::carrying(config))
+        } else {
+            Box::new(PlannerPolicy::new(config))
+        }),
     }
 }
 
@@ -468,32 +597,8 @@ impl SimPolicy for ModelPolicy {
     }
 }
 
-/// A policy by name: a [`baseline`] or an exported model `FILE.onnx`
-/// (checked against `env`'s map and fleet).
+/// A policy by name ([`PolicyName`]), on `env`'s map and fleet.
 pub fn by_name(name: &str, env: &Env) -> Result<Box<dyn SimPolicy>, String> {
-    if let Some((model, planner)) = name.split_once("+planner")
-        && model.ends_with(".onnx")
-    {
-        let config = match planner.strip_prefix(':') {
-            None if planner.is_empty() => Some(PlannerConfig::default()),
-            Some(budget) => planner_config(budget),
-            None => None,
-        }
-        .ok_or_else(|| {
-            format!("--policy {name}: expected FILE.onnx+planner[:ITERATIONS[:HORIZON ≥ 1[:DISCOUNT in (0, 1]]]]")
-        })?;
-        return ModelPolicy::load(std::path::Path::new(model), env)
-            .map(|m| Box::new(m.with_planner(config)) as Box<dyn SimPolicy>)
-            .map_err(|e| format!("--policy {name}: {e}"));
-    }
-    if name.ends_with(".onnx") {
-        return ModelPolicy::load(std::path::Path::new(name), env)
-            .map(|m| Box::new(m) as Box<dyn SimPolicy>)
-            .map_err(|e| format!("--policy {name}: {e}"));
-    }
-    baseline(name).ok_or_else(|| {
-        format!(
-            "unknown --policy {name:?}: expected lawnmower, greedy, random, rollout[:SAMPLES ≥ 1], planner[:ITERATIONS[:HORIZON[:DISCOUNT]]], planner-carry[:…], a FILE.onnx or FILE.onnx+planner[:…]"
-        )
-    })
+    let parsed: PolicyName = name.parse().map_err(|e| format!("--policy {e}"))?;
+    parsed.build(env).map_err(|e| format!("--policy {e}"))
 }

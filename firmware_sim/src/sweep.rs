@@ -214,3 +214,21 @@ impl Sweep {
         out
     }
 }
+
+impl Sweep {
+    /// Writes `sweep.csv` and `retention.svg` into `dir`, the picture
+    /// captioned with `what` (the map, policy, fleet and seeds).
+    pub fn write(
+        &self,
+        dir: &std::path::Path,
+        what: &str,
+    ) -> Result<Vec<std::path::PathBuf>, String> {
+        std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+        let csv = dir.join("sweep.csv");
+        std::fs::write(&csv, self.csv()).map_err(|e| format!("{}: {e}", csv.display()))?;
+        let svg = dir.join("retention.svg");
+        shore::plot::write_retention(&svg, what, &self.series())
+            .map_err(|e| format!("{}: {e}", svg.display()))?;
+        Ok(vec![csv, svg])
+    }
+}

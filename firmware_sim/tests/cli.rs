@@ -173,7 +173,12 @@ fn evaluate_plot_writes_the_two_maps_of_the_best_episode_readable_alone() {
 fn bad_input_is_one_line_and_exit_2() {
     let out = sim(&["evaluate", "--policy", "clever"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown --policy \"clever\""));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--policy <POLICY>': \"clever\" is not a policy"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
     let out = sim(&["evaluate", "--policy", "greedy", "--agents", "9"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("9 boats"));

@@ -144,8 +144,33 @@ fn say_written(paths: &[PathBuf]) {
     }
 }
 
+/// The flags, or clap's refusal of them as one line on stderr (exit 2);
+/// `--help` and `--version` print and exit 0.
+fn parse_cli() -> Result<Cli, ExitCode> {
+    Cli::try_parse().map_err(|e| {
+        if !e.use_stderr() {
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        // clap's lines (the error, its possible values), without its tip.
+        let text = e.to_string();
+        let line = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        eprintln!("shore: {}", line.trim_start_matches("error: "));
+        ExitCode::from(2)
+    })
+}
+
 fn main() -> ExitCode {
-    let result = match Cli::parse().command {
+    let cli = match parse_cli() {
+        Ok(cli) => cli,
+        Err(code) => return code,
+    };
+    let result = match cli.command {
         Command::Map(MapCommand::Import(args)) => run_import(args),
         Command::Review(args) => run_review(args),
     };

@@ -32,7 +32,9 @@ use onboard::protocol::{FleetKey, Move};
 use crate::channel::{Channel, ChannelSpec};
 use crate::env::{Charges, Deploy, Env, EnvConfig};
 use crate::eval::{EpisodeResult, run_episode};
-use crate::policy::{GreedyPolicy, LawnMowerPolicy, ModelPolicy, PlannerPolicy, SimPolicy};
+use crate::policy::{
+    GreedyPolicy, LawnMowerPolicy, ModelPolicy, PlannerPolicy, PolicyName, SimPolicy,
+};
 use sim_io::SimRadio;
 
 /// What the boats patrol with.
@@ -45,13 +47,21 @@ pub enum PolicySpec {
 }
 
 impl PolicySpec {
-    pub fn parse(text: &str) -> Result<PolicySpec, String> {
-        match text {
-            "lawnmower" | "lawn-mower" | "lmt" => Ok(PolicySpec::Baseline(FallbackKind::LawnMower)),
-            "greedy" => Ok(PolicySpec::Baseline(FallbackKind::Greedy)),
-            t if t.ends_with(".onnx") => Ok(PolicySpec::Model(PathBuf::from(t))),
-            t => Err(format!(
-                "unknown policy {t:?}: expected lawnmower, greedy or a FILE.onnx"
+    /// What a boat patrols with for a policy named in the one grammar
+    /// ([`PolicyName`]): a model or a fallback, and the fleet planner when
+    /// the name asks for it. A yardstick on the ground truth (random,
+    /// rollout, a carrying planner) is no boat's policy.
+    pub fn from_name(name: &PolicyName) -> Result<(PolicySpec, Option<PlannerConfig>), String> {
+        match name {
+            PolicyName::LawnMower => Ok((PolicySpec::Baseline(FallbackKind::LawnMower), None)),
+            PolicyName::Greedy => Ok((PolicySpec::Baseline(FallbackKind::Greedy), None)),
+            PolicyName::Planner {
+                config,
+                carry: false,
+            } => Ok((PolicySpec::Baseline(FallbackKind::Greedy), Some(*config))),
+            PolicyName::Model { path, planner } => Ok((PolicySpec::Model(path.clone()), *planner)),
+            other => Err(format!(
+                "{other:?} is not a policy a boat runs: a mission takes lawnmower, greedy, planner[:…], a FILE.onnx or FILE.onnx+planner[:…]"
             )),
         }
     }

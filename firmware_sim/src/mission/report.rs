@@ -299,3 +299,36 @@ impl Recorder {
         }
     }
 }
+
+impl MissionReport {
+    /// Writes `mission.json`, the idleness and visit maps and `index.html`
+    /// into `dir`, titled with the map's name `map_name`.
+    pub fn write_folder(
+        &self,
+        dir: &std::path::Path,
+        map_name: &str,
+        map: &onboard::no_heap::world::Map,
+    ) -> Result<Vec<std::path::PathBuf>, String> {
+        let json = serde_json::to_string_pretty(self).map_err(|e| e.to_string())?;
+        let caption = shore::plot::Caption {
+            map: map_name.to_string(),
+            policy: self.policy.clone(),
+            seed: Some(self.seed),
+            died_at: self.boats.iter().map(|b| b.died_at).collect(),
+        };
+        let title = format!(
+            "Mission on {map_name}: {} boats, {}, seed {}",
+            self.agents, self.policy, self.seed
+        );
+        let summary = self.summary();
+        shore::plot::write_folder(
+            dir,
+            Some(("mission.json", &json)),
+            map,
+            &caption,
+            self.steps,
+            self.into(),
+            (&title, &summary),
+        )
+    }
+}

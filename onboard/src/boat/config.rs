@@ -414,11 +414,8 @@ pub fn validate(raw: BoatToml, base: &Path) -> Result<BoatConfig, String> {
             raw.boat_id, raw.fleet_size
         ));
     }
-    let fallback = match raw.fallback.as_str() {
-        "lawnmower" => FallbackKind::LawnMower,
-        "greedy" => FallbackKind::Greedy,
-        other => return Err(format!("fallback: {other:?} is not lawnmower or greedy")),
-    };
+    let fallback = FallbackKind::from_name(&raw.fallback)
+        .ok_or_else(|| format!("fallback: {:?} is not lawnmower or greedy", raw.fallback))?;
     if !raw.launch.is_empty() && raw.launch.len() != usize::from(raw.fleet_size) {
         return Err(format!(
             "launch: {} cells for a fleet of {}",

@@ -74,6 +74,16 @@ pub enum FallbackKind {
 }
 
 impl FallbackKind {
+    /// The fallback a name says: `lawnmower` (also `lawn-mower`, `lmt`) or
+    /// `greedy`; the one place a fallback's name is read.
+    pub fn from_name(name: &str) -> Option<FallbackKind> {
+        match name {
+            "lawnmower" | "lawn-mower" | "lmt" => Some(FallbackKind::LawnMower),
+            "greedy" => Some(FallbackKind::Greedy),
+            _ => None,
+        }
+    }
+
     pub const fn name(self) -> &'static str {
         match self {
             FallbackKind::LawnMower => "lawnmower",

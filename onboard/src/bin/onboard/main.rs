@@ -35,23 +35,27 @@ enum Command {
     Frame(frame::FrameCommand),
     /// Run the boat's agent on the links of a boat.toml.
     Run {
+        /// The boat's boat.toml (docs/deploy.md): its links, map, model,
+        /// fleet and mission.
         #[arg(long)]
         config: PathBuf,
     },
     /// Print a model's metadata and shapes (after checking the contract).
-    Inspect { model: PathBuf },
+    Inspect {
+        /// The exported model, NAME.onnx.
+        model: PathBuf,
+    },
     /// Recompute a model's golden vectors; exit 0 only if every runtime
     /// reproduces them within the tolerance with the same greedy actions.
     VerifyModel {
+        /// The exported model, NAME.onnx.
         model: PathBuf,
         /// Default: the model's path with the `.golden` extension.
         #[arg(long)]
         golden: Option<PathBuf>,
-        /// tract, ort (ONNX Runtime, `ort` feature, library from ORT_DYLIB_PATH)
-        /// or all (both; refused by a build without `ort`). Default: all
-        /// with `ort`, tract without.
-        #[arg(long, default_value = if cfg!(feature = "ort") { "all" } else { "tract" })]
-        runtime: String,
+        /// The runtimes to check. Default: all with `ort`, tract without.
+        #[arg(long, value_enum, default_value_t = if cfg!(feature = "ort") { model::Runtime::All } else { model::Runtime::Tract })]
+        runtime: model::Runtime,
         /// Also write a golden file with the same inputs and this build's
         /// tract outputs (to check another machine's build against this one).
         #[arg(long, value_name = "FILE")]
@@ -59,8 +63,32 @@ enum Command {
     },
 }
 
+/// The flags, or clap's refusal of them as one line on stderr (exit 2);
+/// `--help` and `--version` print and exit 0.
+fn parse_cli() -> Result<Cli, ExitCode> {
+    Cli::try_parse().map_err(|e| {
+        if !e.use_stderr() {
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        // clap's lines (the error, its possible values), without its tip.
+        let text = e.to_string();
+        let line = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        eprintln!("onboard: {}", line.trim_start_matches("error: "));
+        ExitCode::from(2)
+    })
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match parse_cli() {
+        Ok(cli) => cli,
+        Err(code) => return code,
+    };
     let result = match cli.command {
         Command::Frame(cmd) => frame::run(cmd),
         Command::Inspect { model } => model::inspect(&model),
@@ -80,7 +108,7 @@ fn main() -> ExitCode {
             golden,
             runtime,
             write_golden,
-        } => match model::verify(&model, golden, &runtime, write_golden) {
+        } => match model::verify(&model, golden, runtime, write_golden) {
             Ok(true) => Ok(()),
             Ok(false) => return ExitCode::from(1),
             Err(e) => Err(e),
