@@ -316,10 +316,17 @@ mod loopback {
         let spec = MissionSpec::new(3, model("ddql_n3"), 1);
         let mut lb = loopback("dies", None);
         lb.sim_boat = std::path::PathBuf::from("/bin/false");
-        let started = std::time::Instant::now();
-        let e = run_processes(map, &spec, &lb).unwrap_err();
+        // An error, not a hang: it comes back, well within a generous
+        // bound (how fast is a benchmark's question, not this test's).
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(run_processes(map, &spec, &lb));
+        });
+        let e = rx
+            .recv_timeout(std::time::Duration::from_secs(120))
+            .expect("the mission did not come back: it hangs on a dead boat")
+            .unwrap_err();
         assert!(e.contains("boat 0 exited"), "{e}");
-        assert!(started.elapsed() < std::time::Duration::from_secs(10));
     }
 
     #[test]

@@ -138,6 +138,8 @@ const FILE: &str = "/var/lib/lakepatrol/epoch";
 fn a_power_cut_anywhere_in_an_epoch_write_never_stops_a_boot_or_reuses_an_epoch() {
     let path = Path::new(FILE);
     let (mut trials, mut cut_mid_write, mut corrupted) = (0, 0, 0);
+    // How often the power went after 0, 1, 2, 3 and 4 of the operations.
+    let mut cut_after = [0u32; 5];
     for seed in 1..=3000u64 {
         let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
         let mut fs = Flaky::default();
@@ -154,6 +156,7 @@ fn a_power_cut_anywhere_in_an_epoch_write_never_stops_a_boot_or_reuses_an_epoch(
         }
         // The power goes after 0..=4 of the write's 4 operations.
         let ops = rng.below(5) as usize;
+        cut_after[ops] += 1;
         fs.ops_left = Some(ops);
         match epoch::boot(&mut fs, path, floor) {
             Ok(b) => {
@@ -174,7 +177,8 @@ fn a_power_cut_anywhere_in_an_epoch_write_never_stops_a_boot_or_reuses_an_epoch(
         assert!(next.epoch >= floor);
         trials += 1;
     }
-    assert_eq!(trials, 3000);
+    // The power was cut at every point of the write, each many times.
+    assert!(cut_after.iter().all(|&n| n > 300), "{cut_after:?}");
     eprintln!(
         "{trials} trials, {cut_mid_write} cut inside the write, {corrupted} with a rotten copy"
     );

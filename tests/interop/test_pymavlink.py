@@ -52,6 +52,7 @@ def test_onboard_flies_an_ardupilot_played_by_pymavlink(tmp_path):
     lake = water(MAP / "mask.csv")
     here = (1, 4)
     targets = []  # (time, mode, cell, message)
+    notices = []  # (targets heard before it, mode, STATUSTEXT text)
     frames = 0
     heard_boat = None
     mode = GUIDED
@@ -83,6 +84,8 @@ def test_onboard_flies_an_ardupilot_played_by_pymavlink(tmp_path):
                 kind = msg.get_type()
                 if kind == "HEARTBEAT" and heard_boat is None:
                     heard_boat = (msg.get_srcSystem(), msg.get_srcComponent(), msg.type, msg.autopilot)
+                elif kind == "STATUSTEXT":
+                    notices.append((len(targets), mode, msg.text))
                 elif kind == "SET_POSITION_TARGET_GLOBAL_INT":
                     cell = cell_of(msg.lat_int * 1e-7, msg.lon_int * 1e-7)
                     targets.append((time.time() * 1000, mode, cell, msg, here))
@@ -122,10 +125,12 @@ def test_onboard_flies_an_ardupilot_played_by_pymavlink(tmp_path):
         # Exactly the cell's centre, to the degE7 rounding.
         lat, lon = centre(*cell)
         assert abs(msg.lat_int - lat * 1e7) <= 1 and abs(msg.lon_int - lon * 1e7) <= 1
-    # Out of GUIDED: held (nothing sent once the change was seen), said so,
-    # and commanding again when GUIDED came back.
-    grace = 300
-    during = [t for t, _, _, _, _ in targets if manual_from + grace <= t < manual_to]
+    # Out of GUIDED: held (nothing sent once the boat said it saw the
+    # change, by the order of its messages, not by a time window), said
+    # so, and commanding again when GUIDED came back.
+    held = [i for i, m, text in notices if "not GUIDED: holding" in text and m == MANUAL]
+    assert held, notices
+    during = [t for t in targets[held[0]:] if t[1] == MANUAL]
     assert during == [], during
     assert "AUTOPILOT NOT IN GUIDED (mode 0): holding" in text, text
     assert "AUTOPILOT BACK IN GUIDED" in text, text
