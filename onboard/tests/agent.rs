@@ -15,6 +15,7 @@ use onboard::no_heap::agent::{Agent, AgentConfig, ConfigError, Event, HelloField
 use onboard::no_heap::fleet::ViewConfig;
 use onboard::no_heap::pilot::{FallbackKind, Pilot};
 use onboard::no_heap::planner::PlannerConfig;
+use onboard::no_heap::ports::memory::{MemRadio, MemVessel};
 use onboard::no_heap::ports::{Charge, ErrorKind, ErrorType, Radio, Vessel};
 use onboard::no_heap::world::Map;
 use onboard::protocol::{Cell, FleetKey, MAX_FRAME_LEN, RadioHealth};
@@ -56,27 +57,6 @@ impl Radio for End<'_> {
         let f = inbox.remove(0);
         buf[..f.len()].copy_from_slice(&f);
         Ok(Some(f.len()))
-    }
-}
-
-struct Boat {
-    cell: Cell,
-}
-
-impl ErrorType for Boat {
-    type Error = Infallible;
-}
-
-impl Vessel for Boat {
-    fn position(&mut self) -> Option<Cell> {
-        Some(self.cell)
-    }
-    fn charge(&mut self) -> Option<Charge> {
-        None
-    }
-    fn command(&mut self, waypoint: Cell) -> Result<(), Infallible> {
-        self.cell = waypoint;
-        Ok(())
     }
 }
 
@@ -165,12 +145,8 @@ fn agent(config: AgentConfig, map: &Arc<Map>) -> TestAgent {
 /// reaches `until` ms.
 fn run(a: &mut TestAgent, b: &mut TestAgent, air: &mut Air, map: &Map, until: u64) {
     let mut boats = [
-        Boat {
-            cell: map.deploy_cells()[0],
-        },
-        Boat {
-            cell: map.deploy_cells()[1],
-        },
+        MemVessel::at(map.deploy_cells()[0]),
+        MemVessel::at(map.deploy_cells()[1]),
     ];
     let (mut next_a, mut next_b) = (Some(0), Some(0));
     while next_a.is_some() || next_b.is_some() {
@@ -187,6 +163,7 @@ fn run(a: &mut TestAgent, b: &mut TestAgent, air: &mut Air, map: &Map, until: u6
                 },
                 &mut boats[0],
             );
+            boats[0].arrive();
         }
         if next_b == Some(now) {
             next_b = b.poll(
@@ -197,6 +174,7 @@ fn run(a: &mut TestAgent, b: &mut TestAgent, air: &mut Air, map: &Map, until: u6
                 },
                 &mut boats[1],
             );
+            boats[1].arrive();
         }
     }
 }
@@ -316,9 +294,7 @@ fn port_failures_are_counted_and_logged_by_kind_not_swallowed() {
     // Boat 1's Hello, sealed by a real agent, is the one frame on air.
     let mut air = Air::default();
     let mut b = agent(config(1, [0; 4], &map), &map);
-    let mut boat_b = Boat {
-        cell: map.deploy_cells()[1],
-    };
+    let mut boat_b = MemVessel::at(map.deploy_cells()[1]);
     b.poll(
         Timing::lora_default().slot_ms,
         &mut End {
@@ -406,12 +382,8 @@ fn peer_radio_events(refuse_step: u64, every_other: bool) -> Vec<Event> {
     let mut b = agent(config(1, [0; 4], &map), &map);
     let mut air = Air::default();
     let mut boats = [
-        Boat {
-            cell: map.deploy_cells()[0],
-        },
-        Boat {
-            cell: map.deploy_cells()[1],
-        },
+        MemVessel::at(map.deploy_cells()[0]),
+        MemVessel::at(map.deploy_cells()[1]),
     ];
     let step = Timing::lora_default().step_ms;
     let mut tried = 0;
@@ -493,9 +465,7 @@ fn a_planner_out_of_time_decides_carefully_and_says_so() {
     let mut a: TestAgent =
         Agent::new(config(0, [0; 4], &map), map.clone(), pilot, scratch, 5).unwrap();
     let mut air = Air::default();
-    let mut boat = Boat {
-        cell: map.deploy_cells()[0],
-    };
+    let mut boat = MemVessel::at(map.deploy_cells()[0]);
     let step = Timing::lora_default().step_ms;
     let mut end = End {
         air: &mut air,
@@ -520,4 +490,49 @@ fn a_planner_out_of_time_decides_carefully_and_says_so() {
             || (i16::from(to.col) - i16::from(peer.col)).abs() > 1,
         "{to:?} next to {peer:?}"
     );
+}
+
+/// When step `k` starts: t0 + k·T (docs/fleet.md).
+fn step_start(t: &Timing, k: u64) -> u64 {
+    t.t0_ms + k * t.step_ms
+}
+
+#[test]
+fn a_boat_that_never_had_a_fix_says_so_sends_nothing_and_commands_nothing_until_it_has_one() {
+    let map = map14();
+    let mut a = agent(config(0, [0; 4], &map), &map);
+    let mut radio: MemRadio<64> = MemRadio::new();
+    // No fix since boot (the GPS has not locked).
+    let mut vessel = MemVessel::default();
+    let t = Timing::lora_default();
+    let mut next = Some(0);
+    while let Some(now) = next.filter(|&n| n < step_start(&t, 2)) {
+        next = a.poll(now, &mut radio, &mut vessel);
+    }
+    let events: Vec<Event> = std::iter::from_fn(|| a.pop_event()).collect();
+    assert_eq!(
+        events,
+        [
+            Event::NoPositionYet { step: 0 },
+            Event::NoPositionYet { step: 1 }
+        ]
+    );
+    assert_eq!((radio.outbox.len(), vessel.commanded), (0, None));
+    assert_eq!(a.stats().decisions, 0);
+    // The first fix: it reports and decides from that step on; a fix lost
+    // afterwards is the other event (it decides from its last cell).
+    vessel.cell = Some(map.deploy_cells()[0]);
+    while let Some(now) = next.filter(|&n| n < step_start(&t, 3)) {
+        next = a.poll(now, &mut radio, &mut vessel);
+    }
+    assert!(!radio.outbox.is_empty());
+    assert!(vessel.commanded.is_some());
+    assert_eq!(a.stats().decisions, 1);
+    vessel.cell = None;
+    while let Some(now) = next.filter(|&n| n < step_start(&t, 4)) {
+        next = a.poll(now, &mut radio, &mut vessel);
+    }
+    let events: Vec<Event> = std::iter::from_fn(|| a.pop_event()).collect();
+    assert!(events.contains(&Event::NoFix { step: 3 }), "{events:?}");
+    assert_eq!(a.stats().decisions, 2);
 }

@@ -14,8 +14,8 @@ use onboard::no_heap::agent::{Agent, AgentConfig, Timing};
 use onboard::no_heap::fleet::ViewConfig;
 use onboard::no_heap::pilot::{FallbackKind, Pilot};
 use onboard::no_heap::policy::{Policy, QRow};
-use onboard::no_heap::ports::{Charge, ErrorType, Radio, Vessel};
-use onboard::protocol::{Cell, FleetKey, MAX_FRAME_LEN, Message, Transmitter};
+use onboard::no_heap::ports::memory::{MemRadio, MemVessel};
+use onboard::protocol::{FleetKey, MAX_FRAME_LEN, Message, Transmitter};
 
 const KEY: FleetKey = FleetKey([7; 16]);
 const FLEET: u8 = 9;
@@ -33,52 +33,6 @@ impl Policy for NoNetwork {
         0
     }
     fn q_values(&mut self, _: &[f32], _: &mut [QRow]) -> Result<(), Infallible> {
-        Ok(())
-    }
-}
-
-#[derive(Default)]
-struct Air {
-    inbox: Vec<Vec<u8>>,
-}
-
-impl ErrorType for Air {
-    type Error = Infallible;
-}
-
-impl Radio for Air {
-    fn transmit(&mut self, _: u64, _: &[u8]) -> Result<(), Infallible> {
-        Ok(())
-    }
-    fn receive(
-        &mut self,
-        _: u64,
-        buf: &mut [u8; MAX_FRAME_LEN],
-    ) -> Result<Option<usize>, Infallible> {
-        let Some(f) = self.inbox.pop() else {
-            return Ok(None);
-        };
-        let n = f.len().min(MAX_FRAME_LEN);
-        buf[..n].copy_from_slice(&f[..n]);
-        Ok(Some(n))
-    }
-}
-
-struct Boat(Cell);
-
-impl ErrorType for Boat {
-    type Error = Infallible;
-}
-
-impl Vessel for Boat {
-    fn position(&mut self) -> Option<Cell> {
-        Some(self.0)
-    }
-    fn charge(&mut self) -> Option<Charge> {
-        None
-    }
-    fn command(&mut self, waypoint: Cell) -> Result<(), Infallible> {
-        self.0 = waypoint;
         Ok(())
     }
 }
@@ -104,8 +58,9 @@ fuzz_target!(|data: &[u8]| {
     };
     let mut peers = [1u8, 2].map(|id| Transmitter::new(KEY, FLEET, id, 1).expect("a peer"));
     let mut sent: Vec<Vec<u8>> = Vec::new();
-    let mut air = Air::default();
-    let mut boat = Boat(map.deploy_cells()[0]);
+    // Frames pushed in a turn are all heard at its poll.
+    let mut air: MemRadio<64> = MemRadio::new();
+    let mut boat = MemVessel::at(map.deploy_cells()[0]);
     let mut now = 0u64;
     let mut rest = data;
     while let [op, len, tail @ ..] = rest {
@@ -120,12 +75,14 @@ fuzz_target!(|data: &[u8]| {
                     let mut out = [0u8; MAX_FRAME_LEN];
                     if let Ok(len) = peer.seal_as(&m, op & 0x40 != 0, &mut out) {
                         sent.push(out[..len].to_vec());
-                        air.inbox.push(out[..len].to_vec());
+                        air.deliver(&out[..len]);
                     }
                 }
             }
             // Raw bytes: forged, truncated, foreign.
-            1 => air.inbox.push(payload.to_vec()),
+            1 => {
+                air.deliver(payload);
+            }
             // A replay, or a copy with one bit flipped.
             2 => {
                 if let ([pick, bit, ..], false) = (payload, sent.is_empty()) {
@@ -134,7 +91,7 @@ fuzz_target!(|data: &[u8]| {
                         let at = usize::from(*bit) % (f.len() * 8);
                         f[at / 8] ^= 1 << (at % 8);
                     }
-                    air.inbox.push(f);
+                    air.deliver(&f);
                 }
             }
             // Time passes.
@@ -143,6 +100,8 @@ fuzz_target!(|data: &[u8]| {
             }
         }
         agent.poll(now, &mut air, &mut boat);
+        boat.arrive();
+        while air.take_sent().is_some() {}
         let view = agent.view();
         let step = (now / Timing::lora_default().step_ms) as u32;
         for b in 0..3 {
@@ -159,7 +118,8 @@ fuzz_target!(|data: &[u8]| {
         for m in marks {
             assert!(m.dead || map.is_water(m.cell), "{m:?}");
         }
-        assert!(map.is_water(boat.0), "commanded onto land: {:?}", boat.0);
+        let cell = boat.cell.expect("the boat always has a fix here");
+        assert!(map.is_water(cell), "commanded onto land: {cell:?}");
         if agent.finished() {
             break;
         }

@@ -34,7 +34,7 @@ fn level(severity: MavSeverity) -> Level {
 /// The level of an agent event the operator is not told of.
 fn quiet_level(e: &Event) -> Level {
     match e {
-        Event::NoFix { .. } | Event::Helm { .. } => Level::Warn,
+        Event::NoFix { .. } | Event::NoPositionYet { .. } | Event::Helm { .. } => Level::Warn,
         _ => Level::Info,
     }
 }
@@ -125,7 +125,7 @@ impl Journal {
             }
         }
         while let Some(e) = agent.pop_event() {
-            if let Event::NoFix { step } = e {
+            if let Event::NoFix { step } | Event::NoPositionYet { step } = e {
                 self.no_fix = Some(step);
             }
             let text = e.to_string();

@@ -142,7 +142,7 @@ pub fn agent_notice(boat: u8, e: &Event) -> Option<Notice> {
             boat,
             format_args!("planner out of time"),
         ),
-        Event::NoFix { .. } => None,
+        Event::NoFix { .. } | Event::NoPositionYet { .. } => None,
         Event::SendFailed { .. } => {
             notice(MAV_SEVERITY_ERROR, boat, format_args!("cannot seal frames"))
         }

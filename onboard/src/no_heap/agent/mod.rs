@@ -464,10 +464,12 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
         self.own.radio = self.own.radio_mark.health_until(mark);
         self.own.radio_mark = mark;
         let fix = vessel.position();
-        if fix.is_none() {
-            self.event(Event::NoFix { step: k });
-        }
         let previous = self.own.cell;
+        match (fix, previous) {
+            (None, Some(_)) => self.event(Event::NoFix { step: k }),
+            (None, None) => self.event(Event::NoPositionYet { step: k }),
+            (Some(_), _) => {}
+        }
         let cell = fix.or(previous);
         if let Some(c) = cell {
             let executed = previous

@@ -148,7 +148,8 @@ impl Stats {
 )]
 #[repr(i32)]
 pub enum DecisionSource {
-    /// No decision yet.
+    /// No decision this step: no position yet (the GPS has not locked
+    /// since boot), the mission over, or the boat dead.
     None = 0,
     /// The fallback rule (no model, a refused model, a failed network).
     Fallback = 1,
@@ -207,6 +208,13 @@ pub enum Event {
     },
     /// No position fix at the start of a step (the last one is used).
     NoFix {
+        step: u32,
+    },
+    /// No position fix at the start of a step, and none ever: the boat has
+    /// no cell to decide from, so it sends no Report, decides nothing and
+    /// commands nothing until the autopilot has a fix (a boat waiting for
+    /// its GPS to lock at launch).
+    NoPositionYet {
         step: u32,
     },
     /// A frame could not be sealed (epoch exhausted, …).
@@ -290,6 +298,10 @@ impl core::fmt::Display for Event {
             Event::NoFix { step } => write!(
                 f,
                 "step {step}: no position fix: deciding from the last one"
+            ),
+            Event::NoPositionYet { step } => write!(
+                f,
+                "step {step}: no position fix yet, and none before: no decision, no waypoint, until the autopilot has one"
             ),
             Event::SendFailed { step } => write!(
                 f,
