@@ -1,5 +1,5 @@
 //! The boat's one run loop: [`drive`] polls the assembled
-//! [`Boat`](crate::boat::assemble::Boat) on a [`Clock`] with its radio and
+//! [`Boat`] on a [`Clock`] with its radio and
 //! its vessel until the clock stops. On a boat the clock is the
 //! [`SystemClock`] (GNSS-disciplined system time, a poll every
 //! [`TICK`]); a simulator plugs in a lock-step clock of its own, so a

@@ -2,9 +2,10 @@
 //! [`no_heap`](crate::no_heap).
 //!
 //! May use: `std`, files, sockets, threads, the heap, and the crates of the
-//! features below. May not: define rules the simulator or the core must
-//! share (those live in the core), or hold simulator or development code
-//! outside the `sim-hub` feature. Each feature is what a deployment picks:
+//! features below. May not: define rules the simulator or the no-heap
+//! layer must share (those live in `no_heap`), or hold simulator or
+//! development code (the simulator plugs its own ports into [`drive`]).
+//! Each feature is what a deployment picks:
 //!
 //! | module | feature | what |
 //! | --- | --- | --- |
@@ -16,7 +17,10 @@
 //! | [`ort_runtime`] | `ort` | ONNX Runtime, the reference runtime of `verify-model` |
 //! | [`autopilot`] | `mavlink` | MAVLink 2 to ArduPilot: the boat's [`Vessel`](crate::no_heap::ports::Vessel) |
 //! | [`links`] | `linux-hal` | UDP, a serial LoRa modem, an SX126x on spidev + GPIO |
-//! | [`sim_link`] | `sim-hub` | the simulator hub's datagrams (loopback missions only) |
+//! | [`assemble`] | `drive` | where a boat is put together: `BoatConfig` + map → [`assemble::Boat`] |
+//! | [`drive`] | `drive` | where it runs: the one loop on a [`Clock`](crate::no_heap::ports::Clock), the system clock at sea |
+//! | [`journal`] | `drive` | what a boat logs: text lines, the event log, the operator's STATUSTEXT |
+//! | [`error`] | `std` | why a boat could not be assembled or run |
 
 #[cfg(feature = "drive")]
 pub mod assemble;
