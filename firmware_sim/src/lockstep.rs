@@ -18,18 +18,15 @@ use std::convert::Infallible;
 use std::net::UdpSocket;
 use std::path::Path;
 use std::rc::Rc;
-use std::sync::Arc;
 use std::time::Duration;
 
-use onboard::boat::assemble::{BoatRadio, BoatVessel, Models, assemble};
-use onboard::boat::autopilot::{AutopilotState, MavlinkVessel};
+use onboard::boat::assemble::{BoatRadio, BoatVessel, Models, assemble, load_map, open_autopilot};
+use onboard::boat::autopilot::MavlinkVessel;
 use onboard::boat::config as boat_config;
 use onboard::boat::drive::drive;
 use onboard::boat::error::BoatError;
-use onboard::boat::map_file;
 use onboard::no_heap::ports::memory::{MemRadio, MemVessel};
 use onboard::no_heap::ports::{Charge, Clock, ErrorType, Radio, Vessel};
-use onboard::no_heap::world::Map;
 use onboard::protocol::{Cell, MAX_FRAME_LEN};
 
 use serde::{Deserialize, Serialize};
@@ -337,11 +334,8 @@ pub enum SimBoatError {
 /// the hub at `hub`, with its `[autopilot]` over MAVLink when it has one,
 /// else the hub's position and battery.
 pub fn run_boat(config: &Path, hub_addr: &str) -> Result<(), SimBoatError> {
-    let cfg = boat_config::load(config).map_err(BoatError::Config)?;
-    let file = map_file::load(&cfg.map).map_err(BoatError::from)?;
-    let geo = boat_config::geo_frame(&cfg, file.geo, f64::from(file.map.cell_size_m()))
-        .map_err(BoatError::Config)?;
-    let map: Arc<Map> = Arc::from(file.map);
+    let cfg = boat_config::load(config).map_err(BoatError::from)?;
+    let (map, geo) = load_map(&cfg)?;
     let socket = UdpSocket::bind("127.0.0.1:0")
         .map_err(|e| HubError(format!("cannot bind a UDP socket: {e}")))?;
     socket
@@ -358,21 +352,10 @@ pub fn run_boat(config: &Path, hub_addr: &str) -> Result<(), SimBoatError> {
         sent_before: 0,
         reply: empty_reply(),
     }));
-    let autopilot = match &cfg.autopilot {
-        None => None,
-        Some(link) => {
-            let frame = geo.ok_or_else(|| BoatError::Config(
-                "geo: the autopilot speaks latitude/longitude; put the map on Earth with [geo] origin = [lat, lon] in boat.toml or map.toml".into(),
-            ))?;
-            let state = AutopilotState::new(link.settings, frame, map.rows(), map.cols());
-            let autopilot =
-                MavlinkVessel::connect(&link.endpoint, state).map_err(BoatError::Link)?;
-            Some(WatchedAutopilot {
-                autopilot,
-                hub: hub.clone(),
-            })
-        }
-    };
+    let autopilot = open_autopilot(&cfg, &map, geo)?.map(|autopilot| WatchedAutopilot {
+        autopilot,
+        hub: hub.clone(),
+    });
     let mut boat = assemble(&cfg, map, &mut Models::default())?;
     let sink = hub.clone();
     boat.set_tap(Box::new(move |_now_ms, agent, events| {

@@ -351,9 +351,11 @@ fn a_bad_endpoint_is_a_named_error() {
     let e = MavlinkVessel::connect("carrier-pigeon:1", state())
         .err()
         .unwrap();
+    assert_eq!(e.endpoint, "carrier-pigeon:1");
+    let line = e.to_string();
     assert!(
-        e.starts_with("autopilot.endpoint \"carrier-pigeon:1\""),
-        "{e}"
+        line.starts_with("autopilot.endpoint \"carrier-pigeon:1\": "),
+        "{line}"
     );
 }
 

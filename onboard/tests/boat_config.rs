@@ -197,7 +197,7 @@ fn hostile_values_are_refused_by_their_full_key_never_truncated_or_overflowed() 
 
 /// The config's relative paths resolve under a boat's config folder.
 fn parse(text: &str) -> Result<BoatConfig, String> {
-    onboard::boat::config::parse(text, Path::new("/etc/lakepatrol"))
+    onboard::boat::config::parse(text, Path::new("/etc/lakepatrol")).map_err(|e| e.to_string())
 }
 
 /// `onboard run` on `text` (its map the repository's 14×10): its exit

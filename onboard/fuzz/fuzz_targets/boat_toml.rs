@@ -20,6 +20,9 @@ fuzz_target!(|data: &[u8]| {
             assert!(c.timing.fits(usize::from(c.fleet_size)));
             assert!(c.mission_steps >= 1 && c.map.starts_with("/etc/lakepatrol"));
         }
-        Err(e) => assert!(!e.is_empty() && !e.contains('\n'), "{e:?}"),
+        Err(e) => {
+            let line = e.to_string();
+            assert!(!line.is_empty() && !line.contains('\n'), "{e:?}");
+        }
     }
 });

@@ -15,8 +15,8 @@ use mavlink::dialects::ardupilotmega::MavSeverity;
 use protocol::{Cell, RadioHealth};
 
 use crate::boat::BoatAgent;
-use crate::boat::autopilot::MavlinkVessel;
 use crate::boat::autopilot::operator::StepValues;
+use crate::boat::autopilot::{AutopilotState, MavlinkVessel};
 use crate::boat::config::BoatConfig;
 use crate::boat::epoch;
 use crate::boat::error::BoatError;
@@ -28,6 +28,7 @@ use crate::no_heap::pilot::Pilot;
 use crate::no_heap::ports::memory::{MemRadio, MemVessel};
 use crate::no_heap::ports::{Radio, Vessel};
 use crate::no_heap::world::Map;
+use crate::no_heap::world::geo::GeoFrame;
 
 /// The models a process has loaded, by file: a simulator's fleet loads
 /// its model once, a boat its own. Each entry is the pilot as loaded (the
@@ -154,6 +155,33 @@ fn boot_epoch(cfg: &BoatConfig) -> Result<u16, BoatError> {
         );
     }
     Ok(boot.epoch)
+}
+
+/// The map folder `cfg` names, loaded, and where it lies on Earth (its
+/// `map.toml`'s `[geo]` or `boat.toml`'s; both present must agree).
+pub fn load_map(cfg: &BoatConfig) -> Result<(Arc<Map>, Option<GeoFrame>), BoatError> {
+    let file = crate::boat::map_file::load(&cfg.map)?;
+    let geo = crate::boat::config::geo_frame(cfg, file.geo, f64::from(file.map.cell_size_m()))?;
+    Ok((Arc::from(file.map), geo))
+}
+
+/// The autopilot of `cfg`'s `[autopilot]` over MAVLink, if it has one: its
+/// connection opened, on the map laid on Earth by `geo` (which it needs:
+/// the autopilot speaks latitude and longitude).
+pub fn open_autopilot(
+    cfg: &BoatConfig,
+    map: &Map,
+    geo: Option<GeoFrame>,
+) -> Result<Option<MavlinkVessel>, BoatError> {
+    let Some(link) = &cfg.autopilot else {
+        return Ok(None);
+    };
+    let frame = geo.ok_or_else(|| BoatError::Missing {
+        key: "geo",
+        expected: "the autopilot speaks latitude/longitude; put the map on Earth with [geo] origin = [lat, lon] in boat.toml or map.toml".into(),
+    })?;
+    let state = AutopilotState::new(link.settings, frame, map.rows(), map.cols());
+    Ok(Some(MavlinkVessel::connect(&link.endpoint, state)?))
 }
 
 /// The system clock, ms since the Unix epoch.

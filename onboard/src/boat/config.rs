@@ -380,25 +380,91 @@ pub struct BoatConfig {
     pub planner: Option<PlannerSetup>,
 }
 
+/// Why a `boat.toml` was refused, in one line: the file (when it was read
+/// from one), the key, and what was expected.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub struct ConfigError {
+    pub file: Option<PathBuf>,
+    /// The key (`timing.step_ms`, `link.baud`, a table such as `timing`);
+    /// empty when the matter is the file itself (unreadable, not TOML).
+    pub key: String,
+    /// What was wrong, and what was expected.
+    pub expected: String,
+}
+
+impl std::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some(file) = &self.file {
+            write!(f, "{}: ", file.display())?;
+        }
+        if self.key.is_empty() {
+            f.write_str(&self.expected)
+        } else {
+            write!(f, "{}: {}", self.key, self.expected)
+        }
+    }
+}
+
+impl ConfigError {
+    /// A refusal as the checks below word it, `key: what was expected`
+    /// (every one starts with its key; a sentence without one is about
+    /// the whole file).
+    fn from_message(message: String) -> ConfigError {
+        let keyed = message.split_once(": ").filter(|(key, _)| {
+            !key.is_empty()
+                && key
+                    .bytes()
+                    .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'.')
+        });
+        match keyed {
+            Some((key, expected)) => ConfigError {
+                file: None,
+                key: key.to_string(),
+                expected: expected.to_string(),
+            },
+            None => ConfigError {
+                file: None,
+                key: String::new(),
+                expected: message,
+            },
+        }
+    }
+
+    fn in_file(self, path: &Path) -> ConfigError {
+        ConfigError {
+            file: Some(path.to_path_buf()),
+            ..self
+        }
+    }
+}
+
 /// Reads and validates `path`; the error names the file and the key.
-pub fn load(path: &Path) -> Result<BoatConfig, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+pub fn load(path: &Path) -> Result<BoatConfig, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+        file: Some(path.to_path_buf()),
+        key: String::new(),
+        expected: format!("cannot read it: {e}"),
+    })?;
     let base = path.parent().unwrap_or(Path::new(""));
-    parse(&text, base).map_err(|e| format!("{}: {e}", path.display()))
+    parse(&text, base).map_err(|e| e.in_file(path))
 }
 
 /// Validates the text of a `boat.toml` whose relative paths are relative
 /// to `base` (its folder).
-pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, String> {
-    let raw: BoatToml = toml::from_str(text).map_err(|e| named(text, &e))?;
+pub fn parse(text: &str, base: &Path) -> Result<BoatConfig, ConfigError> {
+    let raw: BoatToml =
+        toml::from_str(text).map_err(|e| ConfigError::from_message(named(text, &e)))?;
     validate(raw, base)
 }
 
 /// Validates a `boat.toml` already read into its file form (a simulator's
 /// boats are built from the same form they would write), relative paths
 /// being relative to `base`.
-pub fn validate(raw: BoatToml, base: &Path) -> Result<BoatConfig, String> {
+pub fn validate(raw: BoatToml, base: &Path) -> Result<BoatConfig, ConfigError> {
+    checked(raw, base).map_err(ConfigError::from_message)
+}
+
+fn checked(raw: BoatToml, base: &Path) -> Result<BoatConfig, String> {
     // The key is never echoed, even when it is malformed.
     let bytes =
         hex::decode(&raw.fleet_key.0).map_err(|_| "fleet_key: not hex digits".to_string())?;
@@ -557,6 +623,14 @@ pub fn validate(raw: BoatToml, base: &Path) -> Result<BoatConfig, String> {
 /// The map's place on Earth: `boat.toml`'s `[geo]` or `map.toml`'s; both
 /// present must agree.
 pub fn geo_frame(
+    cfg: &BoatConfig,
+    map_geo: Option<GeoFrame>,
+    cell_size_m: f64,
+) -> Result<Option<GeoFrame>, ConfigError> {
+    geo_checked(cfg, map_geo, cell_size_m).map_err(ConfigError::from_message)
+}
+
+fn geo_checked(
     cfg: &BoatConfig,
     map_geo: Option<GeoFrame>,
     cell_size_m: f64,

@@ -15,6 +15,21 @@ use crate::no_heap::ports::{self, ErrorKind, ErrorType, Radio};
 use crate::no_heap::radio::sx126x::Sx126x;
 use crate::no_heap::radio::{DutyCycle, RadioSettings, UartModem};
 
+/// A link of `boat.toml` that could not be opened: its key, the value
+/// given (a device, an address, a line), and why.
+#[derive(Debug, thiserror::Error)]
+#[error("{key}{}: {cause}", if value.is_empty() { String::new() } else { format!(" {value}") })]
+pub struct LinkError {
+    pub key: &'static str,
+    pub value: String,
+    pub cause: String,
+}
+
+fn refused(key: &'static str, value: impl std::fmt::Display) -> impl FnOnce(String) -> LinkError {
+    let value = value.to_string();
+    move |cause| LinkError { key, value, cause }
+}
+
 /// Frames as UDP datagrams to a fixed set of peers.
 pub struct UdpRadio {
     socket: UdpSocket,
@@ -23,21 +38,23 @@ pub struct UdpRadio {
 }
 
 impl UdpRadio {
-    pub fn open(bind: &str, peers: &[String]) -> Result<UdpRadio, String> {
-        let socket = UdpSocket::bind(bind).map_err(|e| format!("link.bind {bind:?}: {e}"))?;
+    pub fn open(bind: &str, peers: &[String]) -> Result<UdpRadio, LinkError> {
+        let value = format!("{bind:?}");
+        let socket =
+            UdpSocket::bind(bind).map_err(|e| refused("link.bind", &value)(e.to_string()))?;
         socket
             .set_nonblocking(true)
-            .map_err(|e| format!("link.bind: {e}"))?;
+            .map_err(|e| refused("link.bind", &value)(e.to_string()))?;
         socket
             .set_broadcast(true)
-            .map_err(|e| format!("link.bind: {e}"))?;
+            .map_err(|e| refused("link.bind", &value)(e.to_string()))?;
         let mut addrs = Vec::new();
         for p in peers {
             let a = p
                 .to_socket_addrs()
                 .ok()
                 .and_then(|mut a| a.next())
-                .ok_or_else(|| format!("link.peers: {p:?} is not an address"))?;
+                .ok_or_else(|| refused("link.peers", format!("{p:?}"))("not an address".into()))?;
             addrs.push(a);
         }
         Ok(UdpRadio {
@@ -140,11 +157,11 @@ pub fn open_uart_modem(
     device: &Path,
     baud: u32,
     settings: &RadioSettings,
-) -> Result<UartModem<SerialIo>, String> {
+) -> Result<UartModem<SerialIo>, LinkError> {
     let port = serialport::new(device.to_string_lossy(), baud)
         .timeout(std::time::Duration::from_millis(50))
         .open_native()
-        .map_err(|e| format!("link.device {}: {e}", device.display()))?;
+        .map_err(|e| refused("link.device", device.display())(e.to_string()))?;
     Ok(UartModem::new(
         SerialIo(port),
         DutyCycle::for_settings(settings),
@@ -161,32 +178,32 @@ pub fn open_sx126x(
     gpio_chip: &Path,
     lines: [u32; 3],
     settings: RadioSettings,
-) -> Result<LinuxSx126x, String> {
+) -> Result<LinuxSx126x, LinkError> {
     let mut dev =
-        SpidevDevice::open(spi).map_err(|e| format!("link.spi {}: {e}", spi.display()))?;
+        SpidevDevice::open(spi).map_err(|e| refused("link.spi", spi.display())(e.to_string()))?;
     let options = SpidevOptions::new()
         .bits_per_word(8)
         .max_speed_hz(8_000_000)
         .mode(SpiModeFlags::SPI_MODE_0)
         .build();
     dev.configure(&options)
-        .map_err(|e| format!("link.spi {}: {e}", spi.display()))?;
-    let mut chip =
-        Chip::new(gpio_chip).map_err(|e| format!("link.gpio_chip {}: {e}", gpio_chip.display()))?;
-    let mut pin = |key: &str, line: u32, flags: LineRequestFlags, value: u8| {
+        .map_err(|e| refused("link.spi", spi.display())(e.to_string()))?;
+    let mut chip = Chip::new(gpio_chip)
+        .map_err(|e| refused("link.gpio_chip", gpio_chip.display())(e.to_string()))?;
+    let mut pin = |key: &'static str, line: u32, flags: LineRequestFlags, value: u8| {
         chip.get_line(line)
             .and_then(|l| l.request(flags, value, "lakepatrol"))
             .and_then(CdevPin::new)
-            .map_err(|e| format!("link.{key} {line}: {e}"))
+            .map_err(|e| refused(key, line)(e.to_string()))
     };
     let [busy, dio1, reset] = lines;
-    let busy = pin("busy_line", busy, LineRequestFlags::INPUT, 0)?;
-    let dio1 = pin("dio1_line", dio1, LineRequestFlags::INPUT, 0)?;
-    let reset = pin("reset_line", reset, LineRequestFlags::OUTPUT, 1)?;
+    let busy = pin("link.busy_line", busy, LineRequestFlags::INPUT, 0)?;
+    let dio1 = pin("link.dio1_line", dio1, LineRequestFlags::INPUT, 0)?;
+    let reset = pin("link.reset_line", reset, LineRequestFlags::OUTPUT, 1)?;
     let mut radio = Sx126x::new(dev, busy, dio1, reset, Delay, settings);
     radio
         .init()
-        .map_err(|e| format!("link (sx126x on {}): {e}", spi.display()))?;
+        .map_err(|e| refused("link", format!("(sx126x on {})", spi.display()))(e.to_string()))?;
     Ok(radio)
 }
 

@@ -5,50 +5,43 @@
 //! (`onboard::boat::drive`).
 
 use std::path::Path;
-use std::sync::Arc;
 
-use onboard::boat::assemble::{Boat, BoatRadio, Models, assemble};
-use onboard::boat::autopilot::{AutopilotState, MavlinkVessel};
+use onboard::boat::assemble::{Boat, BoatRadio, Models, assemble, load_map, open_autopilot};
+use onboard::boat::autopilot::MavlinkVessel;
 use onboard::boat::config::{self as boat_config, BoatConfig, LinkToml};
 use onboard::boat::drive::{SystemClock, drive};
 use onboard::boat::error::BoatError;
 use onboard::boat::links;
-use onboard::boat::map_file;
-use onboard::no_heap::world::Map;
 
 pub fn run(config: &Path) -> Result<(), BoatError> {
-    let cfg = boat_config::load(config).map_err(BoatError::Config)?;
-    let file = map_file::load(&cfg.map)?;
-    let geo = boat_config::geo_frame(&cfg, file.geo, f64::from(file.map.cell_size_m()))
-        .map_err(BoatError::Config)?;
-    let map: Arc<Map> = Arc::from(file.map);
-    let link = cfg
-        .link
-        .as_ref()
-        .ok_or_else(|| BoatError::Config("link: missing; a boat needs its radio (a [link] table: kind = \"udp\", \"uart-modem\" or \"sx126x\")".into()))?;
+    let cfg = boat_config::load(config)?;
+    let (map, geo) = load_map(&cfg)?;
+    let link = cfg.link.as_ref().ok_or_else(|| BoatError::Missing {
+        key: "link",
+        expected: "missing; a boat needs its radio (a [link] table: kind = \"udp\", \"uart-modem\" or \"sx126x\")".into(),
+    })?;
     // The autopilot first: a wrong endpoint or a map not on Earth is a
     // configuration error, before the model is even loaded.
-    let autopilot = cfg.autopilot.as_ref().ok_or_else(|| {
-        BoatError::Config("autopilot: a boat on a real link needs its autopilot (an [autopilot] table with endpoint)".into())
+    let mut vessel = open_autopilot(&cfg, &map, geo)?.ok_or_else(|| BoatError::Missing {
+        key: "autopilot",
+        expected: "a boat on a real link needs its autopilot (an [autopilot] table with endpoint)"
+            .into(),
     })?;
-    let frame = geo.ok_or_else(|| BoatError::Config(
-        "geo: the autopilot speaks latitude/longitude; put the map on Earth with [geo] origin = [lat, lon] in boat.toml or map.toml".into(),
-    ))?;
-    let state = AutopilotState::new(autopilot.settings, frame, map.rows(), map.cols());
-    let mut vessel = MavlinkVessel::connect(&autopilot.endpoint, state).map_err(BoatError::Link)?;
     let mut boat = assemble(&cfg, map, &mut Models::default())?;
+    // The config refuses a real radio without [radio]; never missing here.
     let settings = || {
-        cfg.radio
-            .ok_or_else(|| BoatError::Config("radio: missing".into()))
+        cfg.radio.ok_or_else(|| BoatError::Missing {
+            key: "radio",
+            expected: "missing".into(),
+        })
     };
     match link {
         LinkToml::Udp { bind, peers } => {
-            let radio = links::UdpRadio::open(bind, peers).map_err(BoatError::Link)?;
+            let radio = links::UdpRadio::open(bind, peers)?;
             fly(&cfg, &mut boat, radio, &mut vessel)
         }
         LinkToml::UartModem { device, baud } => {
-            let radio =
-                links::open_uart_modem(device, *baud, &settings()?).map_err(BoatError::Link)?;
+            let radio = links::open_uart_modem(device, *baud, &settings()?)?;
             fly(&cfg, &mut boat, radio, &mut vessel)
         }
         LinkToml::Sx126x {
@@ -63,8 +56,7 @@ pub fn run(config: &Path) -> Result<(), BoatError> {
                 gpio_chip,
                 [*busy_line, *dio1_line, *reset_line],
                 settings()?,
-            )
-            .map_err(BoatError::Link)?;
+            )?;
             fly(&cfg, &mut boat, radio, &mut vessel)
         }
     }

@@ -42,4 +42,4 @@ pub use state::{
     position_only,
 };
 #[cfg(feature = "mavlink")]
-pub use vessel::{MavlinkVessel, SendError};
+pub use vessel::{ConnectError, MavlinkVessel, SendError};

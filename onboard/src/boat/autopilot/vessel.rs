@@ -25,6 +25,14 @@ impl std::fmt::Display for SendError {
     }
 }
 
+/// The autopilot's endpoint could not be opened.
+#[derive(Debug, thiserror::Error)]
+#[error("autopilot.endpoint {endpoint:?}: {source}")]
+pub struct ConnectError {
+    pub endpoint: String,
+    pub source: std::io::Error,
+}
+
 /// The autopilot on a MAVLink connection: the boat's [`Vessel`].
 pub struct MavlinkVessel {
     connection: mavlink::Connection<MavMessage>,
@@ -40,9 +48,12 @@ const MAX_READS: usize = 512;
 impl MavlinkVessel {
     /// Opens `endpoint` (`udpin:ADDR:PORT`, `udpout:ADDR:PORT`,
     /// `serial:DEVICE:BAUD`, the `mavlink` crate's forms).
-    pub fn connect(endpoint: &str, state: AutopilotState) -> Result<MavlinkVessel, String> {
-        let mut connection = mavlink::connect::<MavMessage>(endpoint)
-            .map_err(|e| format!("autopilot.endpoint {endpoint:?}: {e}"))?;
+    pub fn connect(endpoint: &str, state: AutopilotState) -> Result<MavlinkVessel, ConnectError> {
+        let mut connection =
+            mavlink::connect::<MavMessage>(endpoint).map_err(|source| ConnectError {
+                endpoint: endpoint.to_string(),
+                source,
+            })?;
         connection.set_protocol_version(MavlinkVersion::V2);
         connection.set_allow_recv_any_version(true);
         Ok(MavlinkVessel {
