@@ -133,15 +133,19 @@ fn a_malformed_line_is_an_error_naming_it() {
     let good = serde_json::to_string(&records()[0]).unwrap();
     let text = format!("{good}\n{{\"kind\":\"step\",\"step\":\"three\"}}\n{good}\n");
     let e = event_log::parse(&text).unwrap_err();
-    assert!(e.starts_with("line 2: not an event record"), "{e}");
+    assert_eq!(e.line, Some(2));
+    assert!(
+        e.to_string().starts_with("line 2: not an event record"),
+        "{e}"
+    );
     // A whole last line (its newline written) that does not parse was not
     // cut by a power cut: it is an error too.
     let e = event_log::parse(&format!("{good}\nnot json\n")).unwrap_err();
-    assert!(e.starts_with("line 2: "), "{e}");
+    assert_eq!(e.line, Some(2), "{e}");
     let path = temp("bad.jsonl");
     std::fs::write(&path, &text).unwrap();
     let e = event_log::read(&path).unwrap_err();
-    assert!(e.contains("bad.jsonl: line 2"), "{e}");
+    assert!(e.to_string().contains("bad.jsonl: line 2"), "{e}");
 }
 
 #[test]
@@ -151,7 +155,7 @@ fn another_format_is_refused() {
     let text = serde_json::to_string(&Record::Start(s)).unwrap() + "\n";
     let e = event_log::parse(&text).unwrap_err();
     assert!(
-        e.contains(&format!("format {}", FORMAT + 1)) && e.contains("reads format"),
+        e.what.contains(&format!("format {}", FORMAT + 1)) && e.what.contains("reads format"),
         "{e}"
     );
 }

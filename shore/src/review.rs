@@ -41,7 +41,7 @@ pub struct BoatLog {
 impl BoatLog {
     /// Reads `path`: one boat's log (every `start` must name the same boat).
     pub fn read(path: &Path) -> Result<BoatLog, String> {
-        let log = event_log::read(path)?;
+        let log = event_log::read(path).map_err(|e| e.to_string())?;
         let mut out = BoatLog {
             path: path.to_path_buf(),
             boat: 0,

@@ -156,13 +156,46 @@ impl EventLog {
     }
 
     /// Appends `record` as one line.
-    pub fn write(&mut self, record: &Record) -> Result<(), String> {
-        let mut line = serde_json::to_vec(record).map_err(|e| format!("event_log: {e}"))?;
+    pub fn write(&mut self, record: &Record) -> Result<(), WriteError> {
+        // A record is plain data: serialising it to memory cannot fail.
+        let mut line = serde_json::to_vec(record).unwrap_or_default();
         line.push(b'\n');
         self.file
             .write_all(&line)
             .and_then(|()| self.file.flush())
-            .map_err(|e| format!("event_log {}: {e}", self.path.display()))
+            .map_err(|source| WriteError {
+                path: self.path.clone(),
+                source,
+            })
+    }
+}
+
+/// A record that could not be written (a full disk, a removed file).
+#[derive(Debug, thiserror::Error)]
+#[error("event_log {}: {source}", path.display())]
+pub struct WriteError {
+    pub path: PathBuf,
+    pub source: std::io::Error,
+}
+
+/// A log that could not be read back: the file (when read from one), the
+/// line (when a line is the matter), and what was wrong.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub struct ReadError {
+    pub file: Option<PathBuf>,
+    pub line: Option<usize>,
+    pub what: String,
+}
+
+impl std::fmt::Display for ReadError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some(file) = &self.file {
+            write!(f, "{}: ", file.display())?;
+        }
+        if let Some(line) = self.line {
+            write!(f, "line {line}: ")?;
+        }
+        f.write_str(&self.what)
     }
 }
 
@@ -178,13 +211,23 @@ pub struct ReadLog {
 /// Reads a log. A malformed line is an error naming the file and the line
 /// (nothing is guessed), except a last line without its newline that does
 /// not parse: a record cut by a power cut, left out and said.
-pub fn read(path: &Path) -> Result<ReadLog, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+pub fn read(path: &Path) -> Result<ReadLog, ReadError> {
+    let in_file = |e: ReadError| ReadError {
+        file: Some(path.to_path_buf()),
+        ..e
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        in_file(ReadError {
+            file: None,
+            line: None,
+            what: e.to_string(),
+        })
+    })?;
+    parse(&text).map_err(in_file)
 }
 
 /// [`read`] of the text of a log.
-pub fn parse(text: &str) -> Result<ReadLog, String> {
+pub fn parse(text: &str) -> Result<ReadLog, ReadError> {
     let mut records = Vec::new();
     let mut torn_tail = false;
     let complete = text.ends_with('\n');
@@ -195,15 +238,21 @@ pub fn parse(text: &str) -> Result<ReadLog, String> {
         }
         match serde_json::from_str::<Record>(line) {
             Ok(Record::Start(s)) if s.format != FORMAT => {
-                return Err(format!(
-                    "line {}: format {} (this build reads format {FORMAT})",
-                    i + 1,
-                    s.format
-                ));
+                return Err(ReadError {
+                    file: None,
+                    line: Some(i + 1),
+                    what: format!("format {} (this build reads format {FORMAT})", s.format),
+                });
             }
             Ok(r) => records.push(r),
             Err(_) if i + 1 == lines.len() && !complete => torn_tail = true,
-            Err(e) => return Err(format!("line {}: not an event record: {e}", i + 1)),
+            Err(e) => {
+                return Err(ReadError {
+                    file: None,
+                    line: Some(i + 1),
+                    what: format!("not an event record: {e}"),
+                });
+            }
         }
     }
     Ok(ReadLog { records, torn_tail })
