@@ -34,7 +34,7 @@ use protocol::{
 
 use crate::no_heap::capacity::{MAX_BOATS, MAX_CELLS};
 use crate::no_heap::fleet::{FleetView, PeerStatus};
-use crate::no_heap::pilot::{Avoid, Decision, Lookahead, Pilot, Situation};
+use crate::no_heap::pilot::{Avoid, Decision, Lookahead, Pilot, PilotError, Situation};
 use crate::no_heap::policy::Policy;
 use crate::no_heap::ports::{Charge, Error as _, Radio, Vessel};
 use crate::no_heap::world::{BoatMark, Map, VisitState};
@@ -592,18 +592,32 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
         self.send(now_ms, radio, &message, long);
     }
 
+    /// The step's decision, at its deadline: who of the fleet is silent,
+    /// the fleet as this boat sees it, every boat's move by the pilot
+    /// (carefully, by the fallback, when the planner ran out of time), the
+    /// counters, and this boat's waypoint to the helm.
     fn decide(&mut self, vessel: &mut impl Vessel, out_of_time: &mut dyn FnMut() -> bool) {
         let k = self.step;
-        let me = usize::from(self.config.me);
-        let n = self.view.fleet_size();
         if self.own.dead_at.is_some() || k >= self.config.mission_steps {
             return;
         }
+        // No cell ever (no fix since boot): nothing to decide from.
         let Some(cell) = self.own.cell else {
             return;
         };
+        let silent = self.note_peers(k);
+        let (marks, careful) = self.see_fleet(k);
+        let (moves, decision, timed_out) = self.plan(k, &marks, careful, out_of_time);
+        self.tally(k, &decision, silent, careful, timed_out);
+        self.commit(k, cell, moves, marks, vessel);
+    }
+
+    /// Each peer's silence status at step `k`, its changes said once;
+    /// whether any peer is silent or suspect.
+    fn note_peers(&mut self, k: u32) -> bool {
+        let me = usize::from(self.config.me);
         let mut silent = false;
-        for boat in 0..n {
+        for boat in 0..self.view.fleet_size() {
             let status = self.view.status(boat, k);
             let was = self.last_status[boat];
             let peer = boat as u8;
@@ -629,6 +643,14 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
             }
             self.last_status[boat] = status;
         }
+        silent
+    }
+
+    /// The fleet as this boat believes it at step `k`: every boat's mark,
+    /// the shared visit state (into `decision_visits`) and the cells a
+    /// silent peer may reach (into `blocked`); whether any are blocked
+    /// (then the careful rule applies).
+    fn see_fleet(&mut self, k: u32) -> ([BoatMark; MAX_BOATS], bool) {
         let map = &*self.map;
         let mut marks = [BoatMark {
             cell: Cell::new(u8::MAX, u8::MAX),
@@ -637,14 +659,28 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
         self.view
             .situation(map, k, &mut marks, &mut self.decision_visits);
         let careful = self.view.uncertain_cells(map, k, &mut self.blocked);
-        let avoid = if careful {
-            Some(Avoid {
-                boat: me,
-                cells: &self.blocked,
-            })
-        } else {
-            None
-        };
+        (marks, careful)
+    }
+
+    /// Every boat's move at step `k` by the pilot; when the planner ran
+    /// out of time, this boat's own move is its fallback's, keeping out of
+    /// every cell a peer may reach (its warm start may differ from what
+    /// the peers planned). Returns the moves, the pilot's decision and
+    /// whether it timed out.
+    fn plan(
+        &mut self,
+        k: u32,
+        marks: &[BoatMark; MAX_BOATS],
+        careful: bool,
+        out_of_time: &mut dyn FnMut() -> bool,
+    ) -> ([Move; MAX_BOATS], Decision<PilotError<P::Error>>, bool) {
+        let me = usize::from(self.config.me);
+        let n = self.view.fleet_size();
+        let map = &*self.map;
+        let avoid = careful.then_some(Avoid {
+            boat: me,
+            cells: &self.blocked,
+        });
         let situation = Situation {
             map,
             visits: &self.decision_visits,
@@ -652,7 +688,6 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
             boats: &marks[..n],
             avoid,
         };
-        let mut moves = [Move::Stay; MAX_BOATS];
         let mut batteries = [None; MAX_BOATS];
         for (boat, b) in batteries.iter_mut().enumerate().take(n) {
             *b = if boat == me {
@@ -665,6 +700,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
             steps_left: self.config.mission_steps.saturating_sub(k),
             batteries: &batteries[..n],
         };
+        let mut moves = [Move::Stay; MAX_BOATS];
         let decision = self.pilot.decide_ahead(
             &situation,
             &ahead,
@@ -672,15 +708,8 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
             &mut moves[..n],
             out_of_time,
         );
-        self.stats.decisions += 1;
-        if silent {
-            self.stats.decisions_with_silent_peers += 1;
-        }
         let timed_out = matches!(&decision, Decision::Planner { report, .. } if report.timed_out);
         if timed_out {
-            // Out of time: the warm start may differ from what the peers
-            // planned, so this boat keeps out of every cell a peer may
-            // reach (the careful rule), by its fallback.
             let mut cells = self.blocked;
             FleetView::reachable_by_peers(map, &marks[..n], me, &mut cells);
             let careful_situation = Situation {
@@ -695,7 +724,23 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                 .decide_fallback(&careful_situation, &marks[..n], &mut own[..n]);
             moves[me] = own[me];
         }
-        // Apart from the block above: it borrows the map, the event needs all of `self`.
+        (moves, decision, timed_out)
+    }
+
+    /// The step's counters and events: who decided, carefully or not, with
+    /// peers silent or not; whether the next Reports say "fallback".
+    fn tally(
+        &mut self,
+        k: u32,
+        decision: &Decision<PilotError<P::Error>>,
+        silent: bool,
+        careful: bool,
+        timed_out: bool,
+    ) {
+        self.stats.decisions += 1;
+        if silent {
+            self.stats.decisions_with_silent_peers += 1;
+        }
         if timed_out {
             self.event(Event::PlannerTimedOut { step: k });
             self.stats.planner_timeouts += 1;
@@ -725,6 +770,20 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
                 self.event(Event::NetworkFailed { step: k });
             }
         }
+    }
+
+    /// The joint plan recorded (the view predicts peers by it), and this
+    /// boat's next waypoint to the helm: the cell its move leads to.
+    fn commit(
+        &mut self,
+        k: u32,
+        cell: Cell,
+        moves: [Move; MAX_BOATS],
+        marks: [BoatMark; MAX_BOATS],
+        vessel: &mut impl Vessel,
+    ) {
+        let me = usize::from(self.config.me);
+        let n = self.view.fleet_size();
         self.view.record_plan(k, &moves[..n]);
         self.last_moves = moves;
         self.last_marks = marks;
