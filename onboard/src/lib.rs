@@ -11,11 +11,11 @@
 //!   MAVLink to the autopilot (`mavlink`), the Linux links (`linux-hal`),
 //!   and the boat's assembly and its one run loop (`drive`).
 //!
-//! Features: `boat` (the default: the binary as it ships, `cli` + `tract`
-//! + `mavlink` + `linux-hal`), `std`, `tract`, `mavlink`, `linux-hal`,
-//! `drive`, `cli`, and `ort` (ONNX Runtime for `verify-model` and the
-//! latency benchmark). The `onboard` binary (`src/bin/onboard/`, feature
-//! `cli`) is a thin front end over both parts.
+//! Features: `boat` (the default: the binary as it ships, that is `cli`,
+//! `tract`, `mavlink` and `linux-hal`), `std`, `tract`, `mavlink`,
+//! `linux-hal`, `drive`, `cli`, and `ort` (ONNX Runtime for `verify-model`
+//! and the latency benchmark). The `onboard` binary (`src/bin/onboard/`,
+//! feature `cli`) is a thin front end over both parts.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 
