@@ -8,13 +8,10 @@
 
 use std::net::{SocketAddr, UdpSocket};
 
-use mavlink::dialects::ardupilotmega::{
-    BATTERY_STATUS_DATA, GLOBAL_POSITION_INT_DATA, GPS_RAW_INT_DATA, GpsFixType, HEARTBEAT_DATA,
-    MavAutopilot, MavFrame, MavMessage, MavModeFlag, MavState, MavType,
-    POSITION_TARGET_GLOBAL_INT_DATA, SYS_STATUS_DATA,
-};
+use mavlink::dialects::ardupilotmega::{MavFrame, MavMessage, POSITION_TARGET_GLOBAL_INT_DATA};
 use mavlink::{MavHeader, MavlinkReader, MavlinkVersion};
-use onboard::boat::autopilot::{ROVER_GUIDED, degrees_e7};
+use onboard::boat::autopilot::ROVER_GUIDED;
+use onboard::boat::autopilot::ardupilot::Report;
 use onboard::no_heap::ports::Charge;
 use onboard::no_heap::world::geo::GeoFrame;
 use onboard::protocol::Cell;
@@ -154,8 +151,9 @@ impl SimAutopilot {
 }
 
 /// The messages an autopilot sends about itself (what this stand-in
-/// sends): HEARTBEAT (GUIDED, armed), GPS_RAW_INT (a 3D fix),
-/// GLOBAL_POSITION_INT, and BATTERY_STATUS with SYS_STATUS.
+/// sends): HEARTBEAT (`mode`, armed), GPS_RAW_INT (a 3D fix),
+/// GLOBAL_POSITION_INT, and BATTERY_STATUS with SYS_STATUS, ArduPilot's
+/// set (`onboard::boat::autopilot::ardupilot`).
 pub fn autopilot_report(
     mode: u32,
     lat: f64,
@@ -163,41 +161,15 @@ pub fn autopilot_report(
     battery: Option<Charge>,
     step_ms: u64,
 ) -> Vec<MavMessage> {
-    let mut out = vec![
-        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode: mode,
-            mavtype: MavType::MAV_TYPE_SURFACE_BOAT,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-                | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
-            system_status: MavState::MAV_STATE_ACTIVE,
-            mavlink_version: 3,
+    Report {
+        // 0 s means "unknown" in MAVLink: an empty battery reads 0 %.
+        battery: battery.map(|c| {
+            (
+                c.percent.min(100) as i8,
+                (u64::from(c.steps_left) * step_ms / 1000) as i32,
+            )
         }),
-        MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
-            fix_type: GpsFixType::GPS_FIX_TYPE_3D_FIX,
-            lat: degrees_e7(lat),
-            lon: degrees_e7(lon),
-            satellites_visible: 10,
-            ..Default::default()
-        }),
-        MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
-            lat: degrees_e7(lat),
-            lon: degrees_e7(lon),
-            ..Default::default()
-        }),
-    ];
-    if let Some(c) = battery {
-        out.push(MavMessage::BATTERY_STATUS(BATTERY_STATUS_DATA {
-            id: 0,
-            battery_remaining: c.percent.min(100) as i8,
-            // 0 means "unknown" in MAVLink: an empty battery reads 0 %.
-            time_remaining: (u64::from(c.steps_left) * step_ms / 1000) as i32,
-            ..Default::default()
-        }));
-        out.push(MavMessage::SYS_STATUS(SYS_STATUS_DATA {
-            battery_remaining: c.percent.min(100) as i8,
-            ..Default::default()
-        }));
+        ..Report::at(mode, lat, lon)
     }
-    out
+    .messages()
 }

@@ -4,10 +4,6 @@
 use std::path::{Path, PathBuf};
 use std::{env, fs};
 
-use mavlink::dialects::ardupilotmega::{
-    BATTERY_STATUS_DATA, GLOBAL_POSITION_INT_DATA, HEARTBEAT_DATA, MavAutopilot, MavMessage,
-    MavModeFlag, MavState, MavType,
-};
 use mavlink::{MavHeader, MavlinkVersion, Message};
 use onboard::boat::golden::Golden;
 use onboard::protocol::{Message as Wire, vectors};
@@ -74,27 +70,14 @@ fn main() {
         }
     }
     // MAVLink: what ArduPilot sends, as fields and as a byte stream.
-    let messages = [
-        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode: 15,
-            mavtype: MavType::MAV_TYPE_SURFACE_BOAT,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-                | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
-            system_status: MavState::MAV_STATE_ACTIVE,
-            mavlink_version: 3,
-        }),
-        MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
-            lat: -252_550_000,
-            lon: -573_850_000,
-            ..Default::default()
-        }),
-        MavMessage::BATTERY_STATUS(BATTERY_STATUS_DATA {
-            battery_remaining: 80,
-            time_remaining: 18_000,
-            ..Default::default()
-        }),
-    ];
+    let report = onboard::boat::autopilot::ardupilot::Report {
+        gps: None,
+        battery: Some((80, 18_000)),
+        ..onboard::boat::autopilot::ardupilot::Report::at(15, -25.255, -57.385)
+    }
+    .messages();
+    // HEARTBEAT, GLOBAL_POSITION_INT, BATTERY_STATUS.
+    let messages = [report[0].clone(), report[1].clone(), report[2].clone()];
     let header = MavHeader {
         system_id: 1,
         component_id: 1,

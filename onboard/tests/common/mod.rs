@@ -31,45 +31,18 @@ pub fn map14() -> Box<Map> {
 
 /// What ArduPilot Rover (a boat frame, armed, in `mode`) sends about
 /// itself at `lat`, `lon`: HEARTBEAT and GLOBAL_POSITION_INT, and with
-/// `battery = (percent, seconds left)` BATTERY_STATUS and SYS_STATUS.
-/// Written here from the MAVLink message definitions, apart from the
-/// simulator's stand-in, so the autopilot logic is checked against them.
+/// `battery = (percent, seconds left)` BATTERY_STATUS and SYS_STATUS (no
+/// GPS_RAW_INT: the position alone).
 pub fn ardupilot(
     mode: u32,
     lat: f64,
     lon: f64,
     battery: Option<(i8, i32)>,
 ) -> Vec<mavlink::dialects::ardupilotmega::MavMessage> {
-    use mavlink::dialects::ardupilotmega::{
-        BATTERY_STATUS_DATA, GLOBAL_POSITION_INT_DATA, HEARTBEAT_DATA, MavAutopilot, MavMessage,
-        MavModeFlag, MavState, MavType, SYS_STATUS_DATA,
-    };
-    let mut out = vec![
-        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode: mode,
-            mavtype: MavType::MAV_TYPE_SURFACE_BOAT,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-                | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
-            system_status: MavState::MAV_STATE_ACTIVE,
-            mavlink_version: 3,
-        }),
-        MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
-            lat: (lat * 1e7).round() as i32,
-            lon: (lon * 1e7).round() as i32,
-            ..Default::default()
-        }),
-    ];
-    if let Some((percent, seconds)) = battery {
-        out.push(MavMessage::BATTERY_STATUS(BATTERY_STATUS_DATA {
-            battery_remaining: percent,
-            time_remaining: seconds,
-            ..Default::default()
-        }));
-        out.push(MavMessage::SYS_STATUS(SYS_STATUS_DATA {
-            battery_remaining: percent,
-            ..Default::default()
-        }));
+    onboard::boat::autopilot::ardupilot::Report {
+        gps: None,
+        battery,
+        ..onboard::boat::autopilot::ardupilot::Report::at(mode, lat, lon)
     }
-    out
+    .messages()
 }

@@ -28,6 +28,8 @@
 //! * the operator's lines go as STATUSTEXT (`operator`), rate-limited.
 
 #[cfg(feature = "mavlink")]
+pub mod ardupilot;
+#[cfg(feature = "mavlink")]
 pub mod operator;
 mod settings;
 #[cfg(feature = "mavlink")]
