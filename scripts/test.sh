@@ -55,6 +55,9 @@ cargo fmt --all --check
 step "clippy"
 cargo clippy --workspace --all-targets --locked -- -D warnings
 cargo clippy -p onboard --all-targets --features ort --locked -- -D warnings
+# The UDP-only boat of docs/deploy.md: `--bin onboard` fails if the feature
+# set no longer builds the binary.
+cargo clippy -p onboard --bin onboard --no-default-features --features cli --locked -- -D warnings
 
 step "tests"
 cargo test --workspace --locked

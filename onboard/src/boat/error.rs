@@ -32,7 +32,6 @@ pub enum BoatError {
     #[error(transparent)]
     EventLog(#[from] OpenError),
     /// The radio of `[link]` could not be opened.
-    #[cfg(feature = "linux-hal")]
     #[error(transparent)]
     Link(#[from] crate::boat::links::LinkError),
     /// The autopilot of `[autopilot]` could not be opened.

@@ -16,7 +16,7 @@
 //! | [`model`] | `tract` | the exported network under tract |
 //! | [`ort_runtime`] | `ort` | ONNX Runtime, the reference runtime of `verify-model` |
 //! | [`autopilot`] | `mavlink` | MAVLink 2 to ArduPilot: the boat's [`Vessel`](crate::no_heap::ports::Vessel) |
-//! | [`links`] | `linux-hal` | UDP, a serial LoRa modem, an SX126x on spidev + GPIO |
+//! | [`links`] | `std` (the serial modem and the SX126x: `linux-hal`) | UDP, a serial LoRa modem, an SX126x on spidev + GPIO |
 //! | [`assemble`] | `drive` | where a boat is put together: `BoatConfig` + map → [`assemble::Boat`] |
 //! | [`drive`] | `drive` | where it runs: the one loop on a [`Clock`](crate::no_heap::ports::Clock), the system clock at sea |
 //! | [`journal`] | `drive` | what a boat logs: text lines, the event log, the operator's STATUSTEXT |
@@ -34,7 +34,6 @@ pub mod event_log;
 pub mod golden;
 #[cfg(feature = "drive")]
 pub mod journal;
-#[cfg(feature = "linux-hal")]
 pub mod links;
 pub mod map_file;
 #[cfg(feature = "tract")]

@@ -1,4 +1,4 @@
-//! The `onboard` binary (feature `boat`): a thin clap front end over the
+//! The `onboard` binary (feature `cli`; the boat ships it with `boat`, the default): a thin clap front end over the
 //! library. May use everything of `onboard::no_heap` and `onboard::boat`, and
 //! `clap`; holds no rule of its own.
 //!

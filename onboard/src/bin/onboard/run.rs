@@ -29,6 +29,7 @@ pub fn run(config: &Path) -> Result<(), BoatError> {
     })?;
     let mut boat = assemble(&cfg, map, &mut Models::default())?;
     // The config refuses a real radio without [radio]; never missing here.
+    #[cfg(feature = "linux-hal")]
     let settings = || {
         cfg.radio.ok_or_else(|| BoatError::Missing {
             key: "radio",
@@ -40,10 +41,12 @@ pub fn run(config: &Path) -> Result<(), BoatError> {
             let radio = links::UdpRadio::open(bind, peers)?;
             fly(&cfg, &mut boat, radio, &mut vessel)
         }
+        #[cfg(feature = "linux-hal")]
         LinkToml::UartModem { device, baud } => {
             let radio = links::open_uart_modem(device, *baud, &settings()?)?;
             fly(&cfg, &mut boat, radio, &mut vessel)
         }
+        #[cfg(feature = "linux-hal")]
         LinkToml::Sx126x {
             spi,
             gpio_chip,
@@ -59,6 +62,11 @@ pub fn run(config: &Path) -> Result<(), BoatError> {
             )?;
             fly(&cfg, &mut boat, radio, &mut vessel)
         }
+        #[cfg(not(feature = "linux-hal"))]
+        LinkToml::UartModem { .. } | LinkToml::Sx126x { .. } => Err(BoatError::Missing {
+            key: "link.kind",
+            expected: "this onboard was built without the Linux radio drivers (feature linux-hal): only kind = \"udp\" links; build with the default features for a LoRa radio".into(),
+        }),
     }
 }
 

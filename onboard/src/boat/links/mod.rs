@@ -1,19 +1,19 @@
-//! Opening the boat's real links on Linux: UDP datagrams, a LoRa modem on a
-//! serial port, an SX126x on spidev + GPIO character devices
-//! (`linux-embedded-hal`). Each error names the `boat.toml` key it came from.
+//! Opening the boat's radio links: UDP datagrams (any `std` build) and,
+//! with `linux-hal` ([`linux`]), a LoRa modem on a serial port and an
+//! SX126x on spidev + GPIO character devices (`linux-embedded-hal`). Each
+//! error names the `boat.toml` key it came from.
+
+#[cfg(feature = "linux-hal")]
+mod linux;
+
+#[cfg(feature = "linux-hal")]
+pub use linux::{LinuxSx126x, SerialIo, open_sx126x, open_uart_modem};
 
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
-use std::path::Path;
 
-use linux_embedded_hal::gpio_cdev::{Chip, LineRequestFlags};
-use linux_embedded_hal::spidev::{SpiModeFlags, SpidevOptions};
-use linux_embedded_hal::{CdevPin, Delay, SpidevDevice};
 use protocol::MAX_FRAME_LEN;
-use serialport::SerialPort;
 
 use crate::no_heap::ports::{self, ErrorKind, ErrorType, Radio};
-use crate::no_heap::radio::sx126x::Sx126x;
-use crate::no_heap::radio::{DutyCycle, RadioSettings, UartModem};
 
 /// A link of `boat.toml` that could not be opened: its key, the value
 /// given (a device, an address, a line), and why.
@@ -25,7 +25,10 @@ pub struct LinkError {
     pub cause: String,
 }
 
-fn refused(key: &'static str, value: impl std::fmt::Display) -> impl FnOnce(String) -> LinkError {
+pub(crate) fn refused(
+    key: &'static str,
+    value: impl std::fmt::Display,
+) -> impl FnOnce(String) -> LinkError {
     let value = value.to_string();
     move |cause| LinkError { key, value, cause }
 }
@@ -121,92 +124,6 @@ impl Radio for UdpRadio {
     }
 }
 
-/// A serial port as `embedded-io` (what [`UartModem`] speaks).
-pub struct SerialIo(pub serialport::TTYPort);
-
-impl embedded_io::ErrorType for SerialIo {
-    type Error = std::io::Error;
-}
-
-impl embedded_io::Read for SerialIo {
-    fn read(&mut self, buf: &mut [u8]) -> Result<usize, std::io::Error> {
-        std::io::Read::read(&mut self.0, buf)
-    }
-}
-
-impl embedded_io::ReadReady for SerialIo {
-    fn read_ready(&mut self) -> Result<bool, std::io::Error> {
-        self.0
-            .bytes_to_read()
-            .map(|n| n > 0)
-            .map_err(std::io::Error::other)
-    }
-}
-
-impl embedded_io::Write for SerialIo {
-    fn write(&mut self, buf: &[u8]) -> Result<usize, std::io::Error> {
-        std::io::Write::write(&mut self.0, buf)
-    }
-    fn flush(&mut self) -> Result<(), std::io::Error> {
-        std::io::Write::flush(&mut self.0)
-    }
-}
-
-/// The LoRa modem on `device` at `baud`.
-pub fn open_uart_modem(
-    device: &Path,
-    baud: u32,
-    settings: &RadioSettings,
-) -> Result<UartModem<SerialIo>, LinkError> {
-    let port = serialport::new(device.to_string_lossy(), baud)
-        .timeout(std::time::Duration::from_millis(50))
-        .open_native()
-        .map_err(|e| refused("link.device", device.display())(e.to_string()))?;
-    Ok(UartModem::new(
-        SerialIo(port),
-        DutyCycle::for_settings(settings),
-    ))
-}
-
-/// The SX126x on Linux devices.
-pub type LinuxSx126x = Sx126x<SpidevDevice, CdevPin, CdevPin, CdevPin, Delay>;
-
-/// Opens and initialises an SX126x: `spi` (`/dev/spidevB.C`, mode 0,
-/// 8 MHz) and the BUSY, DIO1 and NRESET lines of `gpio_chip`.
-pub fn open_sx126x(
-    spi: &Path,
-    gpio_chip: &Path,
-    lines: [u32; 3],
-    settings: RadioSettings,
-) -> Result<LinuxSx126x, LinkError> {
-    let mut dev =
-        SpidevDevice::open(spi).map_err(|e| refused("link.spi", spi.display())(e.to_string()))?;
-    let options = SpidevOptions::new()
-        .bits_per_word(8)
-        .max_speed_hz(8_000_000)
-        .mode(SpiModeFlags::SPI_MODE_0)
-        .build();
-    dev.configure(&options)
-        .map_err(|e| refused("link.spi", spi.display())(e.to_string()))?;
-    let mut chip = Chip::new(gpio_chip)
-        .map_err(|e| refused("link.gpio_chip", gpio_chip.display())(e.to_string()))?;
-    let mut pin = |key: &'static str, line: u32, flags: LineRequestFlags, value: u8| {
-        chip.get_line(line)
-            .and_then(|l| l.request(flags, value, "lakepatrol"))
-            .and_then(CdevPin::new)
-            .map_err(|e| refused(key, line)(e.to_string()))
-    };
-    let [busy, dio1, reset] = lines;
-    let busy = pin("link.busy_line", busy, LineRequestFlags::INPUT, 0)?;
-    let dio1 = pin("link.dio1_line", dio1, LineRequestFlags::INPUT, 0)?;
-    let reset = pin("link.reset_line", reset, LineRequestFlags::OUTPUT, 1)?;
-    let mut radio = Sx126x::new(dev, busy, dio1, reset, Delay, settings);
-    radio
-        .init()
-        .map_err(|e| refused("link", format!("(sx126x on {})", spi.display()))(e.to_string()))?;
-    Ok(radio)
-}
-
 #[cfg(feature = "drive")]
 mod counters {
     use crate::boat::assemble::BoatRadio;
@@ -217,6 +134,7 @@ mod counters {
         }
     }
 
+    #[cfg(feature = "linux-hal")]
     impl<U> BoatRadio for crate::no_heap::radio::UartModem<U>
     where
         U: embedded_io::Read + embedded_io::ReadReady + embedded_io::Write,
@@ -226,6 +144,7 @@ mod counters {
         }
     }
 
+    #[cfg(feature = "linux-hal")]
     impl BoatRadio for super::LinuxSx126x {
         fn counters(&self) -> String {
             format!("{:?}", self.stats)
