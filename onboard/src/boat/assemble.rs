@@ -23,10 +23,9 @@ use crate::boat::error::BoatError;
 use crate::boat::event_log::{FORMAT, Start};
 use crate::boat::journal::{Journal, peers_heard};
 use crate::boat::model::{Expectations, TractPolicy};
+pub use crate::boat::ports::{BoatRadio, BoatVessel};
 use crate::no_heap::agent::{Agent, AgentConfig, Stats, Timing};
 use crate::no_heap::pilot::Pilot;
-use crate::no_heap::ports::memory::{MemRadio, MemVessel};
-use crate::no_heap::ports::{Radio, Vessel};
 use crate::no_heap::world::Map;
 use crate::no_heap::world::geo::GeoFrame;
 
@@ -273,63 +272,6 @@ pub fn assemble(cfg: &BoatConfig, map: Arc<Map>, models: &mut Models) -> Result<
         last: Stats::default(),
         tap: None,
     })
-}
-
-/// What the boat's loop asks of a radio beyond the agent's port: its own
-/// counters, for the once-a-step line.
-pub trait BoatRadio: Radio {
-    /// The driver's counters in a few words (empty: it keeps none).
-    fn counters(&self) -> String {
-        String::new()
-    }
-}
-
-/// What the boat's loop asks of a vessel beyond the agent's port: time to
-/// read and send (an autopilot's link), and the autopilot itself when it
-/// is one (its events, the operator's lines, the helm).
-pub trait BoatVessel: Vessel {
-    /// Reads what arrived and sends what is due, before each poll.
-    fn service(&mut self, _now_ms: u64) {}
-    /// The MAVLink autopilot behind this vessel, if it is one.
-    fn autopilot(&mut self) -> Option<&mut MavlinkVessel> {
-        None
-    }
-}
-
-impl BoatVessel for MavlinkVessel {
-    fn service(&mut self, now_ms: u64) {
-        MavlinkVessel::service(self, now_ms);
-    }
-    fn autopilot(&mut self) -> Option<&mut MavlinkVessel> {
-        Some(self)
-    }
-}
-
-impl BoatVessel for MemVessel {}
-
-impl<V: BoatVessel + ?Sized> BoatVessel for &mut V {
-    fn service(&mut self, now_ms: u64) {
-        V::service(self, now_ms);
-    }
-    fn autopilot(&mut self) -> Option<&mut MavlinkVessel> {
-        V::autopilot(self)
-    }
-}
-
-impl<const N: usize> BoatRadio for MemRadio<N> {
-    fn counters(&self) -> String {
-        if self.dropped > 0 {
-            format!("{} frames dropped (queue full)", self.dropped)
-        } else {
-            String::new()
-        }
-    }
-}
-
-impl<R: BoatRadio + ?Sized> BoatRadio for &mut R {
-    fn counters(&self) -> String {
-        R::counters(self)
-    }
 }
 
 impl Boat {

@@ -19,6 +19,7 @@
 //! | [`links`] | `std` (the serial modem and the SX126x: `linux-hal`) | UDP, a serial LoRa modem, an SX126x on spidev + GPIO |
 //! | [`assemble`] | `drive` | where a boat is put together: `BoatConfig` + map → [`assemble::Boat`] |
 //! | [`drive`] | `drive` | where it runs: the one loop on a [`Clock`](crate::no_heap::ports::Clock), the system clock at sea |
+//! | [`ports`] | `drive` | what the loop asks of a radio and a vessel beyond the agent's ports |
 //! | [`journal`] | `drive` | what a boat logs: text lines, the event log, the operator's STATUSTEXT |
 //! | [`error`] | `std` | why a boat could not be assembled or run |
 
@@ -40,6 +41,8 @@ pub mod map_file;
 pub mod model;
 #[cfg(feature = "ort")]
 pub mod ort_runtime;
+#[cfg(feature = "drive")]
+pub mod ports;
 mod toml_input;
 
 /// The agent as a boat runs it: the network under tract (or its fallback),

@@ -126,7 +126,7 @@ impl Radio for UdpRadio {
 
 #[cfg(feature = "drive")]
 mod counters {
-    use crate::boat::assemble::BoatRadio;
+    use crate::boat::ports::BoatRadio;
 
     impl BoatRadio for super::UdpRadio {
         fn counters(&self) -> String {
