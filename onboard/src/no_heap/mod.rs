@@ -1,4 +1,4 @@
-//! The core: what runs on any boat, a microcontroller included.
+//! The no-heap layer: what runs on any boat, a microcontroller included.
 //!
 //! May use: `core`, `protocol`, `heapless`, `libm`, `sha2`, and the
 //! embedded-hal / embedded-io traits. May not use: `std`, `alloc`, a heap,
