@@ -72,7 +72,27 @@ enum Form {
     Long,
 }
 
-pub fn run(cmd: FrameCommand) -> Result<(), String> {
+/// Why `onboard frame` refused its input (one line each).
+#[derive(Debug, thiserror::Error)]
+pub enum FrameError {
+    #[error("--key is not hex: {0}")]
+    KeyNotHex(hex::FromHexError),
+    #[error("--key must be 16 bytes (32 hex digits), got {0}")]
+    KeyLength(usize),
+    /// Frames that did not open, each with its index and reason.
+    #[error("{}", .0.join("; "))]
+    Frames(Vec<String>),
+    #[error("invalid frame JSON: {0}")]
+    Json(serde_json::Error),
+    #[error("\"epoch\": {given} disagrees with \"seq\": {seq} (epoch {epoch})")]
+    Epoch { given: u16, seq: u32, epoch: u16 },
+    #[error("\"length\": {given} but the frame is {sealed} bytes")]
+    Length { given: usize, sealed: usize },
+    #[error(transparent)]
+    Seal(protocol::Error),
+}
+
+pub fn run(cmd: FrameCommand) -> Result<(), FrameError> {
     match cmd {
         FrameCommand::Decode {
             key,
@@ -87,11 +107,11 @@ pub fn run(cmd: FrameCommand) -> Result<(), String> {
     }
 }
 
-fn parse_key(text: &str) -> Result<FleetKey, String> {
-    let bytes = hex::decode(text.trim()).map_err(|e| format!("--key is not hex: {e}"))?;
+fn parse_key(text: &str) -> Result<FleetKey, FrameError> {
+    let bytes = hex::decode(text.trim()).map_err(FrameError::KeyNotHex)?;
     let key: [u8; 16] = bytes
         .try_into()
-        .map_err(|b: Vec<u8>| format!("--key must be 16 bytes (32 hex digits), got {}", b.len()))?;
+        .map_err(|b: Vec<u8>| FrameError::KeyLength(b.len()))?;
     Ok(FleetKey(key))
 }
 
@@ -100,7 +120,7 @@ fn decode(
     fleet: Option<u8>,
     seq_hint: Option<u32>,
     frames: &[String],
-) -> Result<(), String> {
+) -> Result<(), FrameError> {
     let mut receiver: Option<Receiver> = None;
     let mut failures = Vec::new();
     for (index, text) in frames.iter().enumerate() {
@@ -138,10 +158,8 @@ fn decode(
                     length: Some(bytes.len()),
                     message: opened.message,
                 };
-                println!(
-                    "{}",
-                    serde_json::to_string(&json).map_err(|e| format!("cannot print JSON: {e}"))?
-                );
+                // Plain data: serialising it cannot fail.
+                println!("{}", serde_json::to_string(&json).unwrap_or_default());
             }
             Err(e) => failures.push(format!("frame {}: {e}", index + 1)),
         }
@@ -149,13 +167,12 @@ fn decode(
     if failures.is_empty() {
         Ok(())
     } else {
-        Err(failures.join("; "))
+        Err(FrameError::Frames(failures))
     }
 }
 
-fn encode(key: &FleetKey, json: &str) -> Result<String, String> {
-    let parsed: FrameJson =
-        serde_json::from_str(json).map_err(|e| format!("invalid frame JSON: {e}"))?;
+fn encode(key: &FleetKey, json: &str) -> Result<String, FrameError> {
+    let parsed: FrameJson = serde_json::from_str(json).map_err(FrameError::Json)?;
     let form = match parsed.form {
         Some(Form::Short) => SeqForm::Short,
         Some(Form::Long) => SeqForm::Long,
@@ -171,18 +188,21 @@ fn encode(key: &FleetKey, json: &str) -> Result<String, String> {
     if let Some(epoch) = parsed.epoch
         && epoch != header.epoch()
     {
-        return Err(format!(
-            "\"epoch\": {epoch} disagrees with \"seq\": {} (epoch {})",
-            header.seq,
-            header.epoch()
-        ));
+        return Err(FrameError::Epoch {
+            given: epoch,
+            seq: header.seq,
+            epoch: header.epoch(),
+        });
     }
     let mut out = [0u8; MAX_FRAME_LEN];
-    let n = frame::seal(key, &header, &parsed.message, &mut out).map_err(|e| e.to_string())?;
+    let n = frame::seal(key, &header, &parsed.message, &mut out).map_err(FrameError::Seal)?;
     if let Some(length) = parsed.length
         && length != n
     {
-        return Err(format!("\"length\": {length} but the frame is {n} bytes"));
+        return Err(FrameError::Length {
+            given: length,
+            sealed: n,
+        });
     }
     Ok(hex::encode(&out[..n]))
 }

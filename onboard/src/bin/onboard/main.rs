@@ -89,9 +89,9 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(code) => return code,
     };
-    let result = match cli.command {
-        Command::Frame(cmd) => frame::run(cmd),
-        Command::Inspect { model } => model::inspect(&model),
+    let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
+        Command::Frame(cmd) => frame::run(cmd).map_err(Into::into),
+        Command::Inspect { model } => model::inspect(&model).map_err(Into::into),
         Command::Run { config } => {
             logger::init();
             match run::run(&config) {
@@ -111,7 +111,7 @@ fn main() -> ExitCode {
         } => match model::verify(&model, golden, runtime, write_golden) {
             Ok(true) => Ok(()),
             Ok(false) => return ExitCode::from(1),
-            Err(e) => Err(e),
+            Err(e) => Err(e.into()),
         },
     };
     match result {

@@ -4,12 +4,41 @@
 
 use std::path::{Path, PathBuf};
 
-use onboard::boat::golden::{CLOSE_ABS, CLOSE_REL, Golden, Verdict, compare};
-use onboard::boat::model::TractPolicy;
+use onboard::boat::golden::{CLOSE_ABS, CLOSE_REL, Golden, GoldenError, Verdict, compare};
+use onboard::boat::model::{ModelError, TractPolicy};
 use onboard::no_heap::policy::Policy;
 
-pub fn inspect(path: &Path) -> Result<(), String> {
-    let policy = TractPolicy::load(path, None).map_err(|e| e.to_string())?;
+/// Why `inspect` or `verify-model` could not do their work (a model that
+/// fails verification is not an error: it is the verdict).
+#[derive(Debug, thiserror::Error)]
+pub enum ModelCmdError {
+    /// The model file: unreadable, or not of the contract.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The golden file.
+    #[error("{}: {source}", path.display())]
+    Golden { path: PathBuf, source: GoldenError },
+    /// A file to write.
+    #[error("{}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A runtime this build does not have.
+    #[error(
+        "--runtime {0}: this onboard was built without ONNX Runtime (the `ort` feature); check with --runtime tract, or build with --features ort"
+    )]
+    NoRuntime(&'static str),
+    /// A runtime failed on a golden input.
+    #[error("{runtime}: {message}")]
+    Inference {
+        runtime: &'static str,
+        message: String,
+    },
+}
+
+pub fn inspect(path: &Path) -> Result<(), ModelCmdError> {
+    let policy = TractPolicy::load(path, None)?;
     let info = policy.info();
     println!("model      {}", info.path.display());
     println!("sha256     {}", info.sha256);
@@ -34,7 +63,11 @@ fn join(v: &[usize]) -> String {
 /// The golden inputs with this runtime's outputs in place of the
 /// reference's: a golden file another machine can be checked against (the
 /// aarch64 build against the x86_64 one).
-fn write_outputs(golden: &Golden, policy: &mut TractPolicy, to: &Path) -> Result<(), String> {
+fn write_outputs(
+    golden: &Golden,
+    policy: &mut TractPolicy,
+    to: &Path,
+) -> Result<(), ModelCmdError> {
     let agents = policy.agents();
     let mut q = vec![[0.0f32; 8]; agents];
     let mut mine = golden.clone();
@@ -42,7 +75,10 @@ fn write_outputs(golden: &Golden, policy: &mut TractPolicy, to: &Path) -> Result
     for (k, out) in mine.outputs.chunks_exact_mut(agents * 8).enumerate() {
         policy
             .q_values(&golden.inputs[k * n_in..(k + 1) * n_in], &mut q)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| ModelCmdError::Inference {
+                runtime: "tract",
+                message: e.to_string(),
+            })?;
         out.copy_from_slice(q.as_flattened());
     }
     mine.header.producer = format!(
@@ -50,7 +86,10 @@ fn write_outputs(golden: &Golden, policy: &mut TractPolicy, to: &Path) -> Result
         env!("CARGO_PKG_VERSION"),
         std::env::consts::ARCH
     );
-    std::fs::write(to, mine.to_bytes()).map_err(|e| format!("{}: {e}", to.display()))
+    std::fs::write(to, mine.to_bytes()).map_err(|source| ModelCmdError::Write {
+        path: to.to_path_buf(),
+        source,
+    })
 }
 
 /// Which runtimes `verify-model` checks.
@@ -69,11 +108,13 @@ pub fn verify(
     golden_path: Option<PathBuf>,
     runtime: Runtime,
     write_golden: Option<PathBuf>,
-) -> Result<bool, String> {
+) -> Result<bool, ModelCmdError> {
     let golden_path = golden_path.unwrap_or_else(|| path.with_extension("golden"));
-    let golden =
-        Golden::read(&golden_path).map_err(|e| format!("{}: {e}", golden_path.display()))?;
-    let mut policy = TractPolicy::load(path, None).map_err(|e| e.to_string())?;
+    let golden = Golden::read(&golden_path).map_err(|source| ModelCmdError::Golden {
+        path: golden_path.clone(),
+        source,
+    })?;
+    let mut policy = TractPolicy::load(path, None)?;
     let info = policy.info().clone();
     if golden.header.model_sha256 != info.sha256 {
         println!(
@@ -102,14 +143,11 @@ pub fn verify(
         Runtime::Ort if cfg!(feature = "ort") => vec!["ort"],
         Runtime::All if cfg!(feature = "ort") => vec!["tract", "ort"],
         Runtime::Ort | Runtime::All => {
-            return Err(format!(
-                "--runtime {}: this onboard was built without ONNX Runtime (the `ort` feature); check with --runtime tract, or build with --features ort",
-                if runtime == Runtime::Ort {
-                    "ort"
-                } else {
-                    "all"
-                }
-            ));
+            return Err(ModelCmdError::NoRuntime(if runtime == Runtime::Ort {
+                "ort"
+            } else {
+                "all"
+            }));
         }
     };
     if let Some(to) = write_golden {
@@ -121,6 +159,10 @@ pub fn verify(
         let v = match name {
             "tract" => compare(&golden, info.agents, |obs, q| {
                 policy.q_values(obs, q).map_err(|e| e.to_string())
+            })
+            .map_err(|message| ModelCmdError::Inference {
+                runtime: "tract",
+                message,
             })?,
             _ => ort_verdict(path, &info, &golden)?,
         };
@@ -146,11 +188,14 @@ fn ort_verdict(
     path: &Path,
     info: &onboard::boat::model::ModelInfo,
     golden: &Golden,
-) -> Result<Verdict, String> {
-    let mut ort =
-        onboard::boat::ort_runtime::OrtPolicy::load(path, info).map_err(|e| e.to_string())?;
+) -> Result<Verdict, ModelCmdError> {
+    let mut ort = onboard::boat::ort_runtime::OrtPolicy::load(path, info)?;
     compare(golden, info.agents, |obs, q| {
         ort.q_values(obs, q).map_err(|e| e.to_string())
+    })
+    .map_err(|message| ModelCmdError::Inference {
+        runtime: "ort",
+        message,
     })
 }
 
@@ -159,6 +204,6 @@ fn ort_verdict(
     _path: &Path,
     _info: &onboard::boat::model::ModelInfo,
     _golden: &Golden,
-) -> Result<Verdict, String> {
-    Err("--runtime ort: this onboard was built without the `ort` feature".to_string())
+) -> Result<Verdict, ModelCmdError> {
+    Err(ModelCmdError::NoRuntime("ort"))
 }
