@@ -49,12 +49,9 @@ pub struct FromBoat {
 }
 
 impl SimAutopilot {
-    pub fn bind(frame: GeoFrame) -> Result<SimAutopilot, String> {
-        let socket =
-            UdpSocket::bind("127.0.0.1:0").map_err(|e| format!("autopilot socket: {e}"))?;
-        socket
-            .set_nonblocking(true)
-            .map_err(|e| format!("autopilot socket: {e}"))?;
+    pub fn bind(frame: GeoFrame) -> Result<SimAutopilot, std::io::Error> {
+        let socket = UdpSocket::bind("127.0.0.1:0")?;
+        socket.set_nonblocking(true)?;
         Ok(SimAutopilot {
             socket,
             peer: None,
@@ -114,7 +111,7 @@ impl SimAutopilot {
         charge: Option<Charge>,
         step_ms: u64,
         silent: bool,
-    ) -> Result<(), String> {
+    ) -> Result<(), std::io::Error> {
         let Some(peer) = self.peer else {
             return Ok(());
         };
@@ -141,10 +138,8 @@ impl SimAutopilot {
             self.sequence = self.sequence.wrapping_add(1);
             let mut bytes = Vec::new();
             mavlink::write_versioned_msg(&mut bytes, MavlinkVersion::V2, header, &message)
-                .map_err(|e| format!("autopilot encode: {e}"))?;
-            self.socket
-                .send_to(&bytes, peer)
-                .map_err(|e| format!("autopilot send: {e}"))?;
+                .map_err(std::io::Error::other)?;
+            self.socket.send_to(&bytes, peer)?;
         }
         Ok(())
     }

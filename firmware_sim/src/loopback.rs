@@ -23,7 +23,8 @@ use crate::autopilot_sim::{SIM_ORIGIN, SimAutopilot};
 use crate::channel::Channel;
 use crate::lockstep::{BoatMessage, HubMessage, HubPoll};
 use crate::mission::{
-    BoatFiles, Fleet, MissionReport, MissionSpec, boat_tomls, drive, event_log_name, mission_env,
+    BoatFiles, Fleet, MissionError, MissionReport, MissionSpec, boat_tomls, drive, event_log_name,
+    mission_env,
 };
 
 /// How long the hub waits for a boat's answer.
@@ -77,14 +78,22 @@ struct Processes {
     autopilots: Vec<SimAutopilot>,
 }
 
-fn io(what: &str) -> impl Fn(std::io::Error) -> String + '_ {
-    move |e| format!("{what}: {e}")
+fn io(what: &str) -> impl Fn(std::io::Error) -> MissionError + '_ {
+    move |source| MissionError::Io {
+        what: what.to_string(),
+        source,
+    }
+}
+
+fn broke(boat: usize, what: String) -> MissionError {
+    MissionError::Process { boat, what }
 }
 
 impl Processes {
-    fn spawn(&mut self, i: usize) -> Result<(), String> {
+    fn spawn(&mut self, i: usize) -> Result<(), MissionError> {
         let path = self.loopback.workdir.join(format!("boat{i}.toml"));
-        let text = toml::to_string(&self.tomls[i]).map_err(|e| e.to_string())?;
+        // A BoatToml is plain data: it always serialises.
+        let text = toml::to_string(&self.tomls[i]).unwrap_or_default();
         std::fs::write(&path, text).map_err(io("boat config"))?;
         let log = std::fs::File::create(self.loopback.workdir.join(format!("boat{i}.log")))
             .map_err(io("boat log"))?;
@@ -97,11 +106,12 @@ impl Processes {
             .stdout(Stdio::null())
             .stderr(log)
             .spawn()
-            .map_err(|e| {
-                format!(
-                    "cannot start {}: {e} (build it: cargo build --release -p firmware_sim; or pass --sim-boat PATH)",
+            .map_err(|source| MissionError::Io {
+                what: format!(
+                    "cannot start {} (build it: cargo build --release -p firmware_sim; or pass --sim-boat PATH)",
                     self.loopback.sim_boat.display()
-                )
+                ),
+                source,
             })?;
         if i < self.children.len() {
             self.children[i] = child;
@@ -113,7 +123,7 @@ impl Processes {
 
     /// Waits for `Ready` from boat `wanted`, failing fast (with the last
     /// line of its log) if its process exits first.
-    fn await_ready(&mut self, wanted: usize) -> Result<(), String> {
+    fn await_ready(&mut self, wanted: usize) -> Result<(), MissionError> {
         let mut buf = vec![0u8; 65_536];
         let started = std::time::Instant::now();
         self.socket
@@ -130,13 +140,15 @@ impl Processes {
                     .rev()
                     .find(|l| !l.trim().is_empty())
                     .unwrap_or("");
-                break Err(format!(
-                    "boat {wanted} exited ({status}) before it was ready: {last}"
+                break Err(broke(
+                    wanted,
+                    format!("exited ({status}) before it was ready: {last}"),
                 ));
             }
             if started.elapsed() > REPLY_TIMEOUT {
-                break Err(format!(
-                    "boat {wanted} did not start within {REPLY_TIMEOUT:?}"
+                break Err(broke(
+                    wanted,
+                    format!("did not start within {REPLY_TIMEOUT:?}"),
                 ));
             }
             let Ok((n, from)) = self.socket.recv_from(&mut buf) else {
@@ -159,12 +171,13 @@ impl Processes {
         result
     }
 
-    fn send(&self, i: usize, m: &HubMessage) -> Result<(), String> {
-        let bytes = serde_json::to_vec(m).map_err(|e| e.to_string())?;
+    fn send(&self, i: usize, m: &HubMessage) -> Result<(), MissionError> {
+        // Plain data: it always serialises.
+        let bytes = serde_json::to_vec(m).unwrap_or_default();
         let to = *self
             .addrs
             .get(i)
-            .ok_or_else(|| format!("boat {i} never said it was ready"))?;
+            .ok_or_else(|| broke(i, "never said it was ready".into()))?;
         self.socket
             .send_to(&bytes, to)
             .map(|_| ())
@@ -216,7 +229,7 @@ impl Fleet for Processes {
         channel: &mut Channel,
         vessel: &mut MemVessel,
         log: &mut Vec<String>,
-    ) -> Result<Option<u64>, String> {
+    ) -> Result<Option<u64>, MissionError> {
         if let Some((boat, step)) = self.loopback.restart
             && boat == i
             && !self.restarted
@@ -248,7 +261,8 @@ impl Fleet for Processes {
                 .autopilot_outage
                 .is_some_and(|(b, from, to)| b == i && (from..to).contains(&step));
             if let Some(cell) = vessel.cell {
-                ap.report(cell, vessel.charge, t.step_ms, silent)?;
+                ap.report(cell, vessel.charge, t.step_ms, silent)
+                    .map_err(io("autopilot"))?;
             }
         }
         // Over MAVLink the hub is only the clock and the radio.
@@ -267,18 +281,18 @@ impl Fleet for Processes {
             let (n, from) = self
                 .socket
                 .recv_from(&mut buf)
-                .map_err(|e| format!("boat {i} did not answer (see its log): {e}"))?;
+                .map_err(|e| broke(i, format!("did not answer (see its log): {e}")))?;
             if Some(&from) != self.addrs.get(i) {
                 continue;
             }
             match serde_json::from_slice(&buf[..n]) {
                 Ok(BoatMessage::Reply(r)) => break *r,
                 Ok(BoatMessage::Ready { .. }) => continue,
-                Err(e) => return Err(format!("boat {i} sent a malformed reply: {e}")),
+                Err(e) => return Err(broke(i, format!("sent a malformed reply: {e}"))),
             }
         };
         for hex_frame in &reply.transmitted {
-            let bytes = hex::decode(hex_frame).map_err(|e| format!("boat {i}: frame {e}"))?;
+            let bytes = hex::decode(hex_frame).map_err(|e| broke(i, format!("frame {e}")))?;
             channel.transmit(i, now_ms, &bytes);
         }
         let reported = reply.command.map(|[row, col]| Cell::new(row, col));
@@ -286,15 +300,21 @@ impl Fleet for Processes {
             // What the autopilot received is what the boat does.
             let heard = ap.drain();
             if heard.rejected > 0 {
-                return Err(format!(
-                    "boat {i}: {} MAVLink position targets the autopilot would refuse",
-                    heard.rejected
+                return Err(broke(
+                    i,
+                    format!(
+                        "{} MAVLink position targets the autopilot would refuse",
+                        heard.rejected
+                    ),
                 ));
             }
             if heard.waypoint != reported {
-                return Err(format!(
-                    "boat {i} at {now_ms} ms: commanded {reported:?}, the autopilot heard {:?}",
-                    heard.waypoint
+                return Err(broke(
+                    i,
+                    format!(
+                        "at {now_ms} ms: commanded {reported:?}, the autopilot heard {:?}",
+                        heard.waypoint
+                    ),
                 ));
             }
             if heard.waypoint.is_some() {
@@ -339,7 +359,7 @@ pub fn run_processes(
     map: Arc<Map>,
     spec: &MissionSpec,
     loopback: &Loopback,
-) -> Result<MissionReport, String> {
+) -> Result<MissionReport, MissionError> {
     let env = mission_env(map.clone(), spec)?;
     let n = spec.agents;
     std::fs::create_dir_all(&loopback.workdir).map_err(io("workdir"))?;
@@ -371,10 +391,10 @@ pub fn run_processes(
                 0.0,
                 f64::from(map.cell_size_m()),
             )
-            .ok_or("the simulator's geo origin is invalid")?,
+            .ok_or_else(|| broke(0, "the simulator's geo origin is invalid".into()))?,
         };
         for _ in 0..n {
-            autopilots.push(SimAutopilot::bind(frame)?);
+            autopilots.push(SimAutopilot::bind(frame).map_err(io("autopilot socket"))?);
         }
     }
     let files = BoatFiles {

@@ -500,7 +500,7 @@ fn run_any(
         if processes.mavlink {
             return Err("--autopilot mavlink needs --runner processes".into());
         }
-        return mission::run_inprocess(map, spec);
+        return mission::run_inprocess(map, spec).map_err(|e| e.to_string());
     }
     let workdir = processes.workdir.unwrap_or_else(|| {
         std::env::temp_dir().join(format!("lakepatrol-mission-{}", std::process::id()))
@@ -513,7 +513,7 @@ fn run_any(
         mavlink: processes.mavlink,
         autopilot_outage: processes.outage,
     };
-    run_processes(map, spec, &loopback)
+    run_processes(map, spec, &loopback).map_err(|e| e.to_string())
 }
 
 fn run_mission(args: MissionArgs) -> Result<(), String> {

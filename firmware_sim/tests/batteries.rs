@@ -17,7 +17,7 @@ fn greedy_mission(channel: &str, seed: u64, on: bool) -> Result<MissionReport, S
     // Boat 0 starts with a tenth of a charge: it dies within the mission.
     spec.batteries = on;
     spec.charges = on.then(|| vec![0.1, 1.0]);
-    mission::run_inprocess(common::map14(), &spec)
+    mission::run_inprocess(common::map14(), &spec).map_err(|e| e.to_string())
 }
 
 #[test]

@@ -8,7 +8,9 @@ mod common;
 use std::path::Path;
 
 use firmware_sim::channel::ChannelSpec;
-use firmware_sim::mission::{MissionSpec, PolicySpec, run_centralized, run_inprocess};
+use firmware_sim::mission::{
+    MissionError, MissionSpec, PolicySpec, run_centralized, run_inprocess,
+};
 use onboard::no_heap::pilot::FallbackKind;
 use onboard::no_heap::planner::PlannerConfig;
 
@@ -326,7 +328,8 @@ mod loopback {
             .recv_timeout(std::time::Duration::from_secs(120))
             .expect("the mission did not come back: it hangs on a dead boat")
             .unwrap_err();
-        assert!(e.contains("boat 0 exited"), "{e}");
+        assert!(matches!(e, MissionError::Process { boat: 0, .. }), "{e:?}");
+        assert!(e.to_string().contains("boat 0: exited"), "{e}");
     }
 
     #[test]

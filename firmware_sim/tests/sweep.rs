@@ -49,7 +49,7 @@ fn a_sweep_of_real_missions_keeps_its_books() {
             let mut spec = MissionSpec::new(2, PolicySpec::Baseline(FallbackKind::Greedy), seed);
             spec.steps = 8;
             spec.channel = ChannelSpec::parse(channel, 9)?;
-            mission::run_inprocess(map.clone(), &spec)
+            mission::run_inprocess(map.clone(), &spec).map_err(|e| e.to_string())
         },
     )
     .unwrap();

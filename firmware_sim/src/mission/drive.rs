@@ -10,7 +10,7 @@ use super::report::Recorder;
 use onboard::no_heap::ports::memory::MemVessel;
 
 use super::sim_io::charge_of;
-use super::{MissionReport, MissionSpec};
+use super::{MissionError, MissionReport, MissionSpec};
 use crate::channel::Channel;
 use crate::env::Env;
 
@@ -25,7 +25,7 @@ pub(crate) trait Fleet {
         channel: &mut Channel,
         vessel: &mut MemVessel,
         log: &mut Vec<String>,
-    ) -> Result<Option<u64>, String>;
+    ) -> Result<Option<u64>, MissionError>;
     /// Boat `i`'s last joint decision and the fleet as it saw it then.
     fn last_decision(&self, i: usize) -> (Vec<Move>, Vec<BoatMark>);
     fn stats(&self, i: usize) -> Stats;
@@ -39,7 +39,7 @@ pub(crate) fn drive(
     fleet: &mut dyn Fleet,
     runner: &str,
     refused: Vec<Option<String>>,
-) -> Result<MissionReport, String> {
+) -> Result<MissionReport, MissionError> {
     let n = spec.agents;
     let timing = spec.timing;
     let mut channel = Channel::new(

@@ -37,6 +37,40 @@ use crate::policy::{
 };
 use sim_io::SimRadio;
 
+/// Why a mission could not run to its end.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MissionError {
+    /// The ground truth refused the mission (fleet, map, a step).
+    #[error(transparent)]
+    Env(#[from] crate::env::ConfigError),
+    /// A boat's `boat.toml`, as the simulator wrote it, was refused.
+    #[error("boat {boat}: boat.toml: {source}")]
+    BoatToml {
+        boat: usize,
+        source: onboard::boat::config::ConfigError,
+    },
+    /// A boat could not be assembled.
+    #[error(transparent)]
+    Boat(#[from] onboard::boat::error::BoatError),
+    /// The model of the centralized reference.
+    #[error("{}: {source}", path.display())]
+    Model {
+        path: PathBuf,
+        source: onboard::boat::model::ModelError,
+    },
+    /// A file, socket or process of the mission (`what` says which).
+    #[error("{what}: {source}")]
+    Io {
+        what: String,
+        source: std::io::Error,
+    },
+    /// A boat process broke the lock-step (exited, fell silent, answered
+    /// something malformed, or commanded what its autopilot did not hear).
+    #[error("boat {boat}: {what}")]
+    Process { boat: usize, what: String },
+}
+
 /// What the boats patrol with.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PolicySpec {
@@ -134,18 +168,20 @@ impl MissionSpec {
 }
 
 /// The mission's ground truth, reset for the spec's seed.
-pub fn mission_env(map: Arc<Map>, spec: &MissionSpec) -> Result<Env, String> {
-    Env::new(map, spec.env_config(), spec.seed).map_err(|e| e.to_string())
+pub fn mission_env(map: Arc<Map>, spec: &MissionSpec) -> Result<Env, MissionError> {
+    Ok(Env::new(map, spec.env_config(), spec.seed)?)
 }
 
 /// The reference: the same policy deciding for the whole fleet from the
 /// ground truth (a central server with a perfect link).
-pub fn run_centralized(map: Arc<Map>, spec: &MissionSpec) -> Result<EpisodeResult, String> {
+pub fn run_centralized(map: Arc<Map>, spec: &MissionSpec) -> Result<EpisodeResult, MissionError> {
     let mut env = mission_env(map, spec)?;
     let mut policy: Box<dyn SimPolicy> = match &spec.policy {
         PolicySpec::Model(path) => {
-            let model =
-                ModelPolicy::load(path, &env).map_err(|e| format!("{}: {e}", path.display()))?;
+            let model = ModelPolicy::load(path, &env).map_err(|source| MissionError::Model {
+                path: path.clone(),
+                source,
+            })?;
             match spec.planner {
                 Some(config) => Box::new(model.with_planner(config)),
                 None => Box::new(model),
@@ -243,7 +279,7 @@ impl Fleet for InProcess {
         channel: &mut Channel,
         vessel: &mut MemVessel,
         log: &mut Vec<String>,
-    ) -> Result<Option<u64>, String> {
+    ) -> Result<Option<u64>, MissionError> {
         let mut radio = SimRadio { channel, me: i };
         let next = self.boats[i].poll(now_ms, &mut radio, vessel, &mut || false);
         log.append(&mut self.events.borrow_mut());
@@ -263,7 +299,7 @@ impl Fleet for InProcess {
 /// Runs the mission with one in-process boat per boat, each assembled
 /// from its `boat.toml` ([`boat_tomls`]) as a real boat is; the fleet
 /// loads its model once.
-pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport, String> {
+pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport, MissionError> {
     let env = mission_env(map.clone(), spec)?;
     let files = BoatFiles {
         map_dir: PathBuf::from("(the mission's map, in memory)"),
@@ -275,9 +311,9 @@ pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport,
     let mut refused = Vec::with_capacity(spec.agents);
     for (i, toml) in boat_tomls(&env, spec, &files).into_iter().enumerate() {
         let mut cfg = onboard::boat::config::validate(toml, Path::new(""))
-            .map_err(|e| format!("boat {i}: boat.toml: {e}"))?;
+            .map_err(|source| MissionError::BoatToml { boat: i, source })?;
         cfg.view = spec.view;
-        let mut boat = assemble(&cfg, map.clone(), &mut models).map_err(|e| e.to_string())?;
+        let mut boat = assemble(&cfg, map.clone(), &mut models)?;
         let sink = events.clone();
         boat.set_tap(Box::new(move |now_ms, _agent, lines| {
             let mut sink = sink.borrow_mut();

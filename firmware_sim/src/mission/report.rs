@@ -188,7 +188,7 @@ impl Recorder {
         moves: &[Move],
         plans: &[Vec<Move>],
         diverged: &[usize],
-    ) -> Result<(), String> {
+    ) -> Result<(), crate::env::ConfigError> {
         let t = env.t();
         let alive: Vec<bool> = env.boats().iter().map(|b| !b.dead).collect();
         self.last_divergence = diverged
@@ -203,7 +203,7 @@ impl Recorder {
                 self.decisions += 1;
             }
         }
-        let out = env.step(moves).map_err(|e| e.to_string())?;
+        let out = env.step(moves)?;
         let colliding: Vec<usize> = (0..self.n)
             .filter(|&i| out.events[i].collision.is_some())
             .collect();
