@@ -1,0 +1,79 @@
+//! docs/RESULTS.md's paired table of the held-out evaluation is backed by
+//! the `firmware_sim compare --json` outputs it was computed from
+//! (docs/compare/heldout_nN.json): every cell of the table — each policy's
+//! R̄ ± 1.96 standard errors, the ratios and the paired difference to
+//! greedy — is recomputed here from the stored per-episode rewards.
+//! (`scripts/paired_table.py` prints the same figures for a reader.)
+
+use serde_json::Value;
+
+fn repo(path: &str) -> String {
+    let full = format!("{}/../{path}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&full).unwrap_or_else(|e| panic!("{full}: {e}"))
+}
+
+fn mean_ci(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let m = xs.iter().sum::<f64>() / n;
+    let var = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, 1.96 * (var / n).sqrt())
+}
+
+fn rewards(run: &Value) -> Vec<f64> {
+    run["rewards"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn the_held_out_table_is_the_stored_runs() {
+    let doc = repo("docs/RESULTS.md");
+    let start = doc
+        .find("| N | lawn mower | greedy | DDQL (shipped nets) | planner | **DDQL + planner** |")
+        .expect("the held-out table");
+    let rows: Vec<Vec<String>> = doc[start..]
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with("| "))
+        .map(|l| {
+            l.split('|')
+                .map(|c| c.trim().replace("**", ""))
+                .filter(|c| !c.is_empty())
+                .collect()
+        })
+        .collect();
+    assert_eq!(rows.len(), 4, "{rows:?}");
+    for row in rows {
+        let n: usize = row[0].parse().unwrap();
+        let stored: Value =
+            serde_json::from_str(&repo(&format!("docs/compare/heldout_n{n}.json"))).unwrap();
+        assert_eq!(stored["agents"].as_u64(), Some(n as u64));
+        assert_eq!(stored["episodes"].as_u64(), Some(1000));
+        assert_eq!(stored["seed"].as_u64(), Some(11));
+        let runs = stored["runs"].as_array().unwrap();
+        let names: Vec<&str> = runs.iter().map(|r| r["policy"].as_str().unwrap()).collect();
+        let net = format!("ddql_n{n}");
+        let boat = format!("ddql_n{n}+planner:3000");
+        assert_eq!(
+            names,
+            ["lawnmower", "greedy", net.as_str(), "planner:3000", boat.as_str()]
+        );
+        let r: Vec<Vec<f64>> = runs.iter().map(rewards).collect();
+        for (column, run) in r.iter().enumerate() {
+            let (m, ci) = mean_ci(run);
+            assert_eq!(row[1 + column], format!("{m:.2} ± {ci:.2}"), "N = {n}, {}", names[column]);
+        }
+        let mean = |i: usize| mean_ci(&r[i]).0;
+        assert_eq!(row[6], format!("{:.3}", mean(4) / mean(0)), "N = {n}: / lawn mower");
+        let diff: Vec<f64> = r[4].iter().zip(&r[1]).map(|(a, b)| a - b).collect();
+        let (d, dci) = mean_ci(&diff);
+        assert_eq!(
+            row[7],
+            format!("{:.3} (+{d:.2} ± {dci:.2})", mean(4) / mean(1)),
+            "N = {n}: / greedy"
+        );
+    }
+}
