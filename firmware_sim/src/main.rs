@@ -587,29 +587,8 @@ fn run_batteries(args: BatteriesArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// The flags, or clap's refusal of them as one line on stderr (exit 2);
-/// `--help` and `--version` print and exit 0.
-fn parse_cli() -> Result<Cli, ExitCode> {
-    Cli::try_parse().map_err(|e| {
-        if !e.use_stderr() {
-            let _ = e.print();
-            return ExitCode::SUCCESS;
-        }
-        // clap's lines (the error, its possible values), without its tip.
-        let text = e.to_string();
-        let line = text
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
-            .collect::<Vec<_>>()
-            .join(" ");
-        eprintln!("firmware_sim: {}", line.trim_start_matches("error: "));
-        ExitCode::from(2)
-    })
-}
-
 fn main() -> ExitCode {
-    let cli = match parse_cli() {
+    let cli: Cli = match onboard::boat::command_line::parse("firmware_sim") {
         Ok(cli) => cli,
         Err(code) => return code,
     };

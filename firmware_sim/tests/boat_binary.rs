@@ -6,6 +6,8 @@
 //! boat build is checked by `scripts/test.sh` (its strings and its
 //! dependency tree).
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -40,16 +42,9 @@ fn simulator_symbols(symbols: &[String]) -> Vec<&String> {
 #[test]
 fn the_boat_binary_has_no_simulator_symbols_and_the_simulators_boat_does() {
     let sim_boat = PathBuf::from(env!("CARGO_BIN_EXE_sim_boat"));
-    let onboard = sim_boat.with_file_name("onboard");
-    if !onboard.is_file() {
-        let message = format!(
-            "{} is not built (cargo test --workspace builds it)",
-            onboard.display()
-        );
-        assert!(std::env::var_os("CI").is_none(), "{message}");
-        eprintln!("SKIPPED: {message}");
+    let Some(onboard) = common::sibling_binary("onboard") else {
         return;
-    }
+    };
     let ours = symbols(&sim_boat);
     assert!(
         simulator_symbols(&ours).len() > 10,

@@ -1,7 +1,8 @@
 //! The `firmware_sim` command line, run as a real process (and, on a
 //! simulated mission's logs, the `shore` binary beside it).
 
-use std::path::PathBuf;
+mod common;
+
 use std::process::Command;
 
 fn sim(args: &[&str]) -> std::process::Output {
@@ -9,22 +10,6 @@ fn sim(args: &[&str]) -> std::process::Output {
         .args(args)
         .output()
         .expect("firmware_sim runs")
-}
-
-/// The `shore` binary of the same build (`cargo test --workspace` builds
-/// it); `None`, said, when only this package was built (an error on CI).
-fn shore_binary() -> Option<PathBuf> {
-    let path = PathBuf::from(env!("CARGO_BIN_EXE_firmware_sim")).with_file_name("shore");
-    if path.is_file() {
-        return Some(path);
-    }
-    let message = format!(
-        "{} is not built (cargo test --workspace builds it)",
-        path.display()
-    );
-    assert!(std::env::var_os("CI").is_none(), "{message}");
-    eprintln!("SKIPPED: {message}");
-    None
 }
 
 #[test]
@@ -222,7 +207,7 @@ fn evaluate_runs_an_exported_model_with_tract_and_refuses_a_mismatched_one() {
 /// its boats wrote: the same maps, byte for byte, and the same reward and μ.
 #[test]
 fn review_of_a_missions_event_logs_draws_the_missions_maps() {
-    let Some(shore) = shore_binary() else {
+    let Some(shore) = common::sibling_binary("shore") else {
         return;
     };
     let review = |args: &[&str]| {

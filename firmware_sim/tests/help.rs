@@ -6,6 +6,8 @@
 //! `firmware_sim` and `sim_boat`, and `onboard` and `shore` beside them
 //! (built by `cargo test --workspace`).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -88,20 +90,6 @@ fn check_tree(binary: &Path, path: &mut Vec<String>) -> usize {
     read
 }
 
-fn beside(name: &str) -> Option<PathBuf> {
-    let path = PathBuf::from(env!("CARGO_BIN_EXE_firmware_sim")).with_file_name(name);
-    if path.is_file() {
-        return Some(path);
-    }
-    let message = format!(
-        "{} is not built (cargo test --workspace builds it)",
-        path.display()
-    );
-    assert!(std::env::var_os("CI").is_none(), "{message}");
-    eprintln!("SKIPPED: {message}");
-    None
-}
-
 #[test]
 fn every_subcommand_of_firmware_sim_and_sim_boat_has_a_true_help() {
     let sim = PathBuf::from(env!("CARGO_BIN_EXE_firmware_sim"));
@@ -120,14 +108,14 @@ fn every_subcommand_of_firmware_sim_and_sim_boat_has_a_true_help() {
 
 #[test]
 fn every_subcommand_of_onboard_and_shore_has_a_true_help() {
-    if let Some(onboard) = beside("onboard") {
+    if let Some(onboard) = common::sibling_binary("onboard") {
         assert_eq!(check_tree(&onboard, &mut Vec::new()), 7);
         let verify = help(&onboard, &["verify-model"]);
         for choice in ["tract:", "ort:", "all:"] {
             assert!(verify.contains(choice), "{choice} not in:\n{verify}");
         }
     }
-    if let Some(shore) = beside("shore") {
+    if let Some(shore) = common::sibling_binary("shore") {
         assert_eq!(check_tree(&shore, &mut Vec::new()), 4);
     }
 }

@@ -59,15 +59,30 @@ fn the_held_out_table_is_the_stored_runs() {
         let boat = format!("ddql_n{n}+planner:3000");
         assert_eq!(
             names,
-            ["lawnmower", "greedy", net.as_str(), "planner:3000", boat.as_str()]
+            [
+                "lawnmower",
+                "greedy",
+                net.as_str(),
+                "planner:3000",
+                boat.as_str()
+            ]
         );
         let r: Vec<Vec<f64>> = runs.iter().map(rewards).collect();
         for (column, run) in r.iter().enumerate() {
             let (m, ci) = mean_ci(run);
-            assert_eq!(row[1 + column], format!("{m:.2} ± {ci:.2}"), "N = {n}, {}", names[column]);
+            assert_eq!(
+                row[1 + column],
+                format!("{m:.2} ± {ci:.2}"),
+                "N = {n}, {}",
+                names[column]
+            );
         }
         let mean = |i: usize| mean_ci(&r[i]).0;
-        assert_eq!(row[6], format!("{:.3}", mean(4) / mean(0)), "N = {n}: / lawn mower");
+        assert_eq!(
+            row[6],
+            format!("{:.3}", mean(4) / mean(0)),
+            "N = {n}: / lawn mower"
+        );
         let diff: Vec<f64> = r[4].iter().zip(&r[1]).map(|(a, b)| a - b).collect();
         let (d, dci) = mean_ci(&diff);
         assert_eq!(

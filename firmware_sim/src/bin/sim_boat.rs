@@ -27,7 +27,10 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
+    let args: Args = match onboard::boat::command_line::parse("sim_boat") {
+        Ok(args) => args,
+        Err(code) => return code,
+    };
     let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info"))
         .format(|buf, r| writeln!(buf, "{:<5} {}", r.level(), r.args()))
         .try_init();

@@ -21,11 +21,14 @@
 //! | [`drive`] | `drive` | where it runs: the one loop on a [`Clock`](crate::no_heap::ports::Clock), the system clock at sea |
 //! | [`ports`] | `drive` | what the loop asks of a radio and a vessel beyond the agent's ports |
 //! | [`journal`] | `drive` | what a boat logs: text lines, the event log, the operator's STATUSTEXT |
+//! | [`command_line`] | `command-line` | every binary's flags refused in one line, exit 2 |
 //! | [`error`] | `std` | why a boat could not be assembled or run |
 
 #[cfg(feature = "drive")]
 pub mod assemble;
 pub mod autopilot;
+#[cfg(feature = "command-line")]
+pub mod command_line;
 pub mod config;
 #[cfg(feature = "drive")]
 pub mod drive;

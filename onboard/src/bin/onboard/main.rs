@@ -63,29 +63,8 @@ enum Command {
     },
 }
 
-/// The flags, or clap's refusal of them as one line on stderr (exit 2);
-/// `--help` and `--version` print and exit 0.
-fn parse_cli() -> Result<Cli, ExitCode> {
-    Cli::try_parse().map_err(|e| {
-        if !e.use_stderr() {
-            let _ = e.print();
-            return ExitCode::SUCCESS;
-        }
-        // clap's lines (the error, its possible values), without its tip.
-        let text = e.to_string();
-        let line = text
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
-            .collect::<Vec<_>>()
-            .join(" ");
-        eprintln!("onboard: {}", line.trim_start_matches("error: "));
-        ExitCode::from(2)
-    })
-}
-
 fn main() -> ExitCode {
-    let cli = match parse_cli() {
+    let cli: Cli = match onboard::boat::command_line::parse("onboard") {
         Ok(cli) => cli,
         Err(code) => return code,
     };
