@@ -82,7 +82,9 @@ if strings -a "$pi_onboard" | grep -E "$simulator_names"; then
     echo "$pi_onboard holds simulator code (the strings above)" >&2
     exit 1
 fi
-strings -a "$target_dir/debug/sim_boat" | grep -qE "$simulator_names" \
+# (grep -c reads all of strings' output: grep -q would stop early, and
+# pipefail would take strings' broken pipe for a failure.)
+strings -a "$target_dir/debug/sim_boat" | grep -cE "$simulator_names" >/dev/null \
     || { echo "the check cannot see simulator code: sim_boat has none of its names" >&2; exit 1; }
 echo "$pi_onboard: no simulator code (dependency tree and strings)"
 compare_dir="$(mktemp -d)"

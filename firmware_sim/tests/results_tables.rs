@@ -1,8 +1,9 @@
-//! docs/RESULTS.md's paired table of the held-out evaluation is backed by
-//! the `firmware_sim compare --json` outputs it was computed from
-//! (docs/compare/heldout_nN.json): every cell of the table — each policy's
-//! R̄ ± 1.96 standard errors, the ratios and the paired difference to
-//! greedy — is recomputed here from the stored per-episode rewards.
+//! docs/RESULTS.md's paired tables of the held-out evaluation and of the
+//! fleet with batteries are backed by the `firmware_sim compare --json`
+//! outputs they were computed from (docs/compare/heldout_nN.json,
+//! docs/compare/battery_n3.json): every cell — each policy's R̄ ± 1.96
+//! standard errors, μ̄, the ratios and the paired differences — is
+//! recomputed here from the stored per-episode rewards.
 //! (`scripts/paired_table.py` prints the same figures for a reader.)
 
 use serde_json::Value;
@@ -90,5 +91,63 @@ fn the_held_out_table_is_the_stored_runs() {
             format!("{:.3} (+{d:.2} ± {dci:.2})", mean(4) / mean(1)),
             "N = {n}: / greedy"
         );
+    }
+}
+
+fn mus(run: &Value) -> Vec<f64> {
+    run["mus"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn the_battery_table_is_the_stored_runs() {
+    let doc = repo("docs/RESULTS.md");
+    // The table after "With the planner" (an earlier one, without it,
+    // has the same header).
+    let section = doc
+        .find("**With the planner** (")
+        .expect("the battery section with the planner");
+    let start = section
+        + doc[section..]
+            .find("| batteries on, paired, 1000 episodes | R̄ | μ̄ | / lawn mower (paired ΔR) | / greedy (paired ΔR) |")
+            .expect("the battery table");
+    let rows: Vec<Vec<String>> = doc[start..]
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with("| "))
+        .map(|l| l.split('|').map(|c| c.trim().replace("**", "")).collect())
+        .collect();
+    assert_eq!(rows.len(), 5, "{rows:?}");
+    let stored: Value = serde_json::from_str(&repo("docs/compare/battery_n3.json")).unwrap();
+    assert_eq!(stored["batteries"].as_bool(), Some(true));
+    assert_eq!(stored["agents"].as_u64(), Some(3));
+    let runs = stored["runs"].as_array().unwrap();
+    let r: Vec<Vec<f64>> = runs.iter().map(rewards).collect();
+    let mean = |i: usize| mean_ci(&r[i]).0;
+    // Against a reference: the ratio, and the paired difference after it
+    // (a reference against itself is 1).
+    let against = |i: usize, reference: usize| -> String {
+        if i == reference {
+            return "1".into();
+        }
+        let ratio = format!("{:.3}", mean(i) / mean(reference));
+        if i < reference {
+            return ratio;
+        }
+        let diff: Vec<f64> = r[i].iter().zip(&r[reference]).map(|(a, b)| a - b).collect();
+        let (d, dci) = mean_ci(&diff);
+        format!("{ratio} (+{d:.2} ± {dci:.2})")
+    };
+    for (i, row) in rows.iter().enumerate() {
+        let (m, ci) = mean_ci(&r[i]);
+        assert_eq!(row[2], format!("{m:.2} ± {ci:.2}"), "{}", row[1]);
+        let mu = mus(&runs[i]).iter().sum::<f64>() / 1000.0;
+        assert_eq!(row[3], format!("{mu:.2}"), "{}", row[1]);
+        assert_eq!(row[4], against(i, 0), "{}: / lawn mower", row[1]);
+        assert_eq!(row[5], against(i, 1), "{}: / greedy", row[1]);
     }
 }
