@@ -15,8 +15,9 @@ cd "$(dirname "$0")/.."
 step() { printf '\n==> %s\n' "$*"; }
 
 # Debian packages the checks need, installed only if missing: Python for
-# the trainer; the aarch64 cross toolchain and qemu for the Raspberry Pi build.
-apt_packages=(python3 python3-venv python3-pip gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user-static)
+# the trainer; the aarch64 cross toolchain and qemu for the Raspberry Pi build;
+# binutils' nm and strings, which read the boat binary for simulator code.
+apt_packages=(python3 python3-venv python3-pip binutils gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user-static)
 missing=()
 for p in "${apt_packages[@]}"; do
     dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")

@@ -119,13 +119,13 @@ impl MissionReport {
         );
         let _ = writeln!(
             out,
-            "boat  reward  died  frames  bytes  airtime_s  duty_%   accepted  bad_mic  replayed  stale  other  network  fallback  careful"
+            "boat  reward  died  frames  bytes  airtime_s  duty_%   accepted  bad_mic  replayed  stale  other  network  fallback  planner  careful"
         );
         for b in &r.boats {
             let s = &b.stats;
             let _ = writeln!(
                 out,
-                "{:>4}  {:>6.2}  {:>4}  {:>6}  {:>5}  {:>9.2}  {:>6.3}  {:>8}  {:>7}  {:>8}  {:>5}  {:>5}  {:>7}  {:>8}  {:>7}",
+                "{:>4}  {:>6.2}  {:>4}  {:>6}  {:>5}  {:>9.2}  {:>6.3}  {:>8}  {:>7}  {:>8}  {:>5}  {:>5}  {:>7}  {:>8}  {:>7}  {:>7}",
                 b.id,
                 b.reward,
                 b.died_at.map_or("-".to_string(), |d| d.to_string()),
@@ -140,6 +140,7 @@ impl MissionReport {
                 s.rejected.other(),
                 s.network_decisions,
                 s.fallback_decisions,
+                s.planner_decisions,
                 s.careful_decisions
             );
             if let Some(e) = &b.model_refused {

@@ -392,11 +392,18 @@ impl Boat {
                 v.state.tell(name, value);
             }
         }
+        // A radio that keeps no counters of its own (UDP, the simulator's
+        // hub) says nothing of them.
+        let counters = radio.counters();
+        let counters = if counters.is_empty() {
+            String::new()
+        } else {
+            format!("radio {counters}; ")
+        };
         self.journal.say(
             Level::Info,
             format_args!(
-                "step {logged}: radio {}; agent sent {} frames, {failed} transmit errors, {} receive errors, accepted {} frames",
-                radio.counters(),
+                "step {logged}: {counters}agent sent {} frames, {failed} transmit errors, {} receive errors, accepted {} frames",
                 s.frames_sent.wrapping_sub(last.frames_sent),
                 s.receive_errors.wrapping_sub(last.receive_errors),
                 s.frames_accepted.wrapping_sub(last.frames_accepted),
