@@ -142,6 +142,8 @@ pub struct HubClock {
     hub: Shared,
     /// The hub is the position source (no autopilot).
     positions: bool,
+    /// One datagram from the hub is read into this.
+    buf: Vec<u8>,
 }
 
 impl ErrorType for HubClock {
@@ -150,12 +152,12 @@ impl ErrorType for HubClock {
 
 impl Clock for HubClock {
     fn now_ms(&mut self) -> Result<Option<u64>, HubError> {
-        let mut buf = vec![0u8; 65_536];
+        let buf = &mut self.buf;
         let mut hub = self.hub.borrow_mut();
         loop {
             let n = hub
                 .socket
-                .recv(&mut buf)
+                .recv(buf)
                 .map_err(|e| HubError(format!("no word for {HUB_TIMEOUT:?}: {e}")))?;
             let message: HubMessage = match serde_json::from_slice(&buf[..n]) {
                 Ok(m) => m,
@@ -372,6 +374,7 @@ pub fn run_boat(config: &Path, hub_addr: &str) -> Result<(), SimBoatError> {
     let mut clock = HubClock {
         hub: hub.clone(),
         positions: autopilot.is_none(),
+        buf: vec![0u8; 65_536],
     };
     let mut radio = HubRadio(hub.clone());
     let ready = BoatMessage::Ready {

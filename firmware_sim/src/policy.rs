@@ -427,7 +427,23 @@ impl std::str::FromStr for PolicyName {
 impl PolicyName {
     /// The policy on `env`'s map and fleet (a model is checked against them).
     pub fn build(&self, env: &Env) -> Result<Box<dyn SimPolicy>, String> {
-        Ok(match self {
+        let PolicyName::Model { path, planner } = self else {
+            return self
+                .baseline()
+                .ok_or_else(|| format!("{self:?} needs an environment"));
+        };
+        let model = ModelPolicy::load(path, env).map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(match planner {
+            Some(config) => Box::new(model.with_planner(*config)),
+            None => Box::new(model),
+        })
+    }
+
+    /// The policy when it needs no environment to be made: every one but
+    /// an exported model.
+    pub fn baseline(&self) -> Option<Box<dyn SimPolicy>> {
+        Some(match self {
+            PolicyName::Model { .. } => return None,
             PolicyName::LawnMower => Box::<LawnMowerPolicy>::default(),
             PolicyName::Greedy => Box::new(GreedyPolicy),
             PolicyName::Random => Box::<RandomPolicy>::default(),
@@ -440,14 +456,6 @@ impl PolicyName {
                 config,
                 carry: true,
             } => Box::new(PlannerPolicy::carrying(*config)),
-            PolicyName::Model { path, planner } => {
-                let model =
-                    ModelPolicy::load(path, env).map_err(|e| format!("{}: {e}", path.display()))?;
-                match planner {
-                    Some(config) => Box::new(model.with_planner(*config)),
-                    None => Box::new(model),
-                }
-            }
         })
     }
 
@@ -481,18 +489,7 @@ impl PolicyName {
 /// A baseline by name (any [`PolicyName`] but a model), for callers that
 /// have no environment yet.
 pub fn baseline(name: &str) -> Option<Box<dyn SimPolicy>> {
-    match name.parse::<PolicyName>().ok()? {
-        PolicyName::Model { .. } => None,
-        PolicyName::LawnMower => Some(Box::<LawnMowerPolicy>::default()),
-        PolicyName::Greedy => Some(Box::new(GreedyPolicy)),
-        PolicyName::Random => Some(Box::<RandomPolicy>::default()),
-        PolicyName::Rollout(k) => Some(Box::new(RolloutPolicy::new(k))),
-        PolicyName::Planner { config, carry } => Some(if carry {
-            Box::new(PlannerPolicy::carrying(config))
-        } else {
-            Box::new(PlannerPolicy::new(config))
-        }),
-    }
+    name.parse::<PolicyName>().ok()?.baseline()
 }
 
 /// An exported model run by tract on the boat's own code path

@@ -20,8 +20,9 @@ fn mean_ci(xs: &[f64]) -> (f64, f64) {
     (m, 1.96 * (var / n).sqrt())
 }
 
-fn rewards(run: &Value) -> Vec<f64> {
-    run["rewards"]
+/// A run's per-episode `key` ("rewards" or "mus").
+fn column(run: &Value, key: &str) -> Vec<f64> {
+    run[key]
         .as_array()
         .unwrap()
         .iter()
@@ -29,13 +30,16 @@ fn rewards(run: &Value) -> Vec<f64> {
         .collect()
 }
 
-#[test]
-fn the_held_out_table_is_the_stored_runs() {
-    let doc = repo("docs/RESULTS.md");
-    let start = doc
-        .find("| N | lawn mower | greedy | DDQL (shipped nets) | planner | **DDQL + planner** |")
-        .expect("the held-out table");
-    let rows: Vec<Vec<String>> = doc[start..]
+fn rewards(run: &Value) -> Vec<f64> {
+    column(run, "rewards")
+}
+
+/// The body rows of the Markdown table whose header line is `header`,
+/// first found at or after byte `from` of `doc`: each row's cells,
+/// trimmed and unbolded, the empty ones outside the bars left out.
+fn table_rows(doc: &str, from: usize, header: &str) -> Vec<Vec<String>> {
+    let start = from + doc[from..].find(header).expect("the table");
+    doc[start..]
         .lines()
         .skip(2)
         .take_while(|l| l.starts_with("| "))
@@ -45,7 +49,17 @@ fn the_held_out_table_is_the_stored_runs() {
                 .filter(|c| !c.is_empty())
                 .collect()
         })
-        .collect();
+        .collect()
+}
+
+#[test]
+fn the_held_out_table_is_the_stored_runs() {
+    let doc = repo("docs/RESULTS.md");
+    let rows = table_rows(
+        &doc,
+        0,
+        "| N | lawn mower | greedy | DDQL (shipped nets) | planner | **DDQL + planner** |",
+    );
     assert_eq!(rows.len(), 4, "{rows:?}");
     for row in rows {
         let n: usize = row[0].parse().unwrap();
@@ -94,15 +108,6 @@ fn the_held_out_table_is_the_stored_runs() {
     }
 }
 
-fn mus(run: &Value) -> Vec<f64> {
-    run["mus"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| r.as_f64().unwrap())
-        .collect()
-}
-
 #[test]
 fn the_battery_table_is_the_stored_runs() {
     let doc = repo("docs/RESULTS.md");
@@ -111,16 +116,11 @@ fn the_battery_table_is_the_stored_runs() {
     let section = doc
         .find("**With the planner** (")
         .expect("the battery section with the planner");
-    let start = section
-        + doc[section..]
-            .find("| batteries on, paired, 1000 episodes | R̄ | μ̄ | / lawn mower (paired ΔR) | / greedy (paired ΔR) |")
-            .expect("the battery table");
-    let rows: Vec<Vec<String>> = doc[start..]
-        .lines()
-        .skip(2)
-        .take_while(|l| l.starts_with("| "))
-        .map(|l| l.split('|').map(|c| c.trim().replace("**", "")).collect())
-        .collect();
+    let rows = table_rows(
+        &doc,
+        section,
+        "| batteries on, paired, 1000 episodes | R̄ | μ̄ | / lawn mower (paired ΔR) | / greedy (paired ΔR) |",
+    );
     assert_eq!(rows.len(), 5, "{rows:?}");
     let stored: Value = serde_json::from_str(&repo("docs/compare/battery_n3.json")).unwrap();
     assert_eq!(stored["batteries"].as_bool(), Some(true));
@@ -144,10 +144,10 @@ fn the_battery_table_is_the_stored_runs() {
     };
     for (i, row) in rows.iter().enumerate() {
         let (m, ci) = mean_ci(&r[i]);
-        assert_eq!(row[2], format!("{m:.2} ± {ci:.2}"), "{}", row[1]);
-        let mu = mus(&runs[i]).iter().sum::<f64>() / 1000.0;
-        assert_eq!(row[3], format!("{mu:.2}"), "{}", row[1]);
-        assert_eq!(row[4], against(i, 0), "{}: / lawn mower", row[1]);
-        assert_eq!(row[5], against(i, 1), "{}: / greedy", row[1]);
+        assert_eq!(row[1], format!("{m:.2} ± {ci:.2}"), "{}", row[0]);
+        let mu = column(&runs[i], "mus").iter().sum::<f64>() / 1000.0;
+        assert_eq!(row[2], format!("{mu:.2}"), "{}", row[0]);
+        assert_eq!(row[3], against(i, 0), "{}: / lawn mower", row[0]);
+        assert_eq!(row[4], against(i, 1), "{}: / greedy", row[0]);
     }
 }
