@@ -10,6 +10,7 @@
 use std::fmt::Write as _;
 
 use crate::compare::Interval;
+use crate::error::{ArgError, SimError};
 use crate::mission::MissionReport;
 
 /// One channel of the scenario, over seeds `0..seeds`.
@@ -35,15 +36,14 @@ pub struct BatteryPoint {
 pub fn run(
     channels: &[String],
     seeds: u64,
-    mut mission: impl FnMut(&str, u64, bool) -> Result<MissionReport, String>,
-) -> Result<Vec<BatteryPoint>, String> {
+    mut mission: impl FnMut(&str, u64, bool) -> Result<MissionReport, SimError>,
+) -> Result<Vec<BatteryPoint>, SimError> {
     if seeds < 2 {
-        return Err(format!(
-            "--seeds {seeds}: expected at least 2 (the interval needs two pairs)"
-        ));
+        let expected = "at least 2 (the interval needs two pairs)";
+        return Err(ArgError::new("--seeds", seeds.to_string(), expected).into());
     }
     if channels.is_empty() {
-        return Err("--channel: expected at least one".into());
+        return Err(ArgError::new("--channel", "", "at least one").into());
     }
     let mut points = Vec::with_capacity(channels.len());
     for channel in channels {

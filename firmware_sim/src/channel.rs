@@ -15,6 +15,7 @@ use protocol::lora::LoraParams;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
+use crate::error::ArgError;
 use onboard::no_heap::capacity::MAX_BOATS;
 
 /// One impairment of the channel. They compose: every one applies.
@@ -72,21 +73,18 @@ impl ChannelSpec {
     /// Parses `perfect` or impairments joined by `+`: `loss:P`,
     /// `burst:ENTER:LEAVE[:LOSS_BAD]`, `range:CELLS`, `partition:0,1:FROM-TO`,
     /// `corrupt:P`, `dup:P`, `delay:MS`, `attack:P`.
-    pub fn parse(text: &str, spreading_factor: u8) -> Result<ChannelSpec, String> {
+    pub fn parse(text: &str, spreading_factor: u8) -> Result<ChannelSpec, ArgError> {
         let mut spec = ChannelSpec::perfect(spreading_factor);
         if text == "perfect" {
             return Ok(spec);
         }
         for part in text.split('+') {
             let fields: Vec<&str> = part.split(':').collect();
-            let prob = |s: &str| -> Result<f64, String> {
-                let p: f64 = s
-                    .parse()
-                    .map_err(|_| format!("{part:?}: {s:?} is not a number"))?;
-                if (0.0..=1.0).contains(&p) {
-                    Ok(p)
-                } else {
-                    Err(format!("{part:?}: {p} is not a probability in [0, 1]"))
+            let refused = |expected: String| ArgError::new("--channel", part, expected);
+            let prob = |s: &str| -> Result<f64, ArgError> {
+                match s.parse::<f64>() {
+                    Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
+                    _ => Err(refused(format!("a probability in [0, 1], not {s:?}"))),
                 }
             };
             let imp = match fields.as_slice() {
@@ -104,30 +102,34 @@ impl ChannelSpec {
                 ["partition", boats, steps] => {
                     let a = boats
                         .split(',')
-                        .map(|b| b.parse::<u8>().map_err(|_| format!("{part:?}: boat {b:?}")))
-                        .collect::<Result<Vec<u8>, String>>()?;
+                        .map(|b| {
+                            b.parse::<u8>()
+                                .map_err(|_| refused(format!("boat numbers, not {b:?}")))
+                        })
+                        .collect::<Result<Vec<u8>, ArgError>>()?;
                     let (from, to) = steps
                         .split_once('-')
                         .and_then(|(f, t)| Some((f.parse().ok()?, t.parse().ok()?)))
-                        .ok_or_else(|| format!("{part:?}: steps must be FROM-TO"))?;
+                        .ok_or_else(|| refused(format!("steps FROM-TO, not {steps:?}")))?;
                     Impairment::Partition { a, from, to }
                 }
                 ["range", cells] => Impairment::Range(
                     cells
                         .parse()
-                        .map_err(|_| format!("{part:?}: {cells:?} is not a number of cells"))?,
+                        .map_err(|_| refused(format!("a number of cells, not {cells:?}")))?,
                 ),
                 ["corrupt", p] => Impairment::Corrupt(prob(p)?),
                 ["dup", p] => Impairment::Duplicate(prob(p)?),
                 ["delay", ms] => Impairment::Delay(
                     ms.parse()
-                        .map_err(|_| format!("{part:?}: {ms:?} is not a number of ms"))?,
+                        .map_err(|_| refused(format!("a number of ms, not {ms:?}")))?,
                 ),
                 ["attack", p] => Impairment::Attacker(prob(p)?),
                 _ => {
-                    return Err(format!(
-                        "unknown channel part {part:?} (perfect, loss:P, burst:ENTER:LEAVE[:LOSS], \
-                         range:CELLS, partition:0,1:FROM-TO, corrupt:P, dup:P, delay:MS, attack:P)"
+                    return Err(refused(
+                        "perfect, or parts joined by + of loss:P, burst:ENTER:LEAVE[:LOSS], \
+                         range:CELLS, partition:0,1:FROM-TO, corrupt:P, dup:P, delay:MS, attack:P"
+                            .into(),
                     ));
                 }
             };

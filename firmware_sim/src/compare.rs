@@ -10,7 +10,8 @@ use std::sync::Arc;
 use onboard::no_heap::world::Map;
 use serde::Serialize;
 
-use crate::env::{ConfigError, Env, EnvConfig, episode_seed};
+use crate::env::{Env, EnvConfig, episode_seed};
+use crate::error::SimError;
 use crate::eval::run_episode;
 use crate::policy::SimPolicy;
 
@@ -150,18 +151,17 @@ pub fn run_policy<F>(
     episodes: u64,
     seed: u64,
     jobs: usize,
-) -> Result<PolicyRun, String>
+) -> Result<PolicyRun, SimError>
 where
-    F: Fn(&Env) -> Result<Box<dyn SimPolicy>, String> + Sync,
+    F: Fn(&Env) -> Result<Box<dyn SimPolicy>, SimError> + Sync,
 {
     let jobs = jobs.clamp(1, episodes.max(1) as usize);
     let started = std::time::Instant::now();
-    let chunks: Vec<Result<ThreadRun, String>> = std::thread::scope(|s| {
+    let chunks: Vec<Result<ThreadRun, SimError>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..jobs)
             .map(|j| {
                 s.spawn(move || {
-                    let mut env = Env::new(map.clone(), cfg.clone(), seed)
-                        .map_err(|e: ConfigError| e.to_string())?;
+                    let mut env = Env::new(map.clone(), cfg.clone(), seed)?;
                     let mut policy = make(&env)?;
                     let mut out = Vec::new();
                     // Episodes j, j + jobs, j + 2·jobs, …: each from its own seed.
@@ -175,10 +175,7 @@ where
             .collect();
         handles
             .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err("an episode thread panicked".into()))
-            })
+            .map(|h| h.join().unwrap_or(Err(SimError::Panicked)))
             .collect()
     });
     let mut name = String::new();

@@ -227,7 +227,7 @@ impl EvalReport {
         dir: &std::path::Path,
         map: &onboard::no_heap::world::Map,
         max_w: u32,
-    ) -> Result<Vec<std::path::PathBuf>, String> {
+    ) -> Result<Vec<std::path::PathBuf>, shore::ShoreError> {
         let best = &self.best;
         let caption = shore::plot::Caption {
             map: self.map.clone(),

@@ -20,6 +20,7 @@ pub mod bench;
 pub mod channel;
 pub mod compare;
 pub mod env;
+pub mod error;
 pub mod eval;
 #[cfg(feature = "missions")]
 pub mod lockstep;

@@ -15,6 +15,7 @@ use firmware_sim::channel::ChannelSpec;
 use firmware_sim::env::{
     DEFAULT_FAILURE_PROBABILITY, DEFAULT_FULL_BATTERY_MOVES, DEFAULT_MISSION_STEPS, Env, EnvConfig,
 };
+use firmware_sim::error::{ArgError, SimError};
 use firmware_sim::loopback::{Loopback, default_sim_boat, run_processes};
 use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
 use firmware_sim::policy::PolicyName;
@@ -322,8 +323,8 @@ struct BenchArgs {
 }
 
 /// The map and the environment's configuration of `world`.
-fn world(world: &WorldArgs) -> Result<(Arc<Map>, String, EnvConfig), String> {
-    let file = shore::maps::load(&world.map).map_err(|e| e.to_string())?;
+fn world(world: &WorldArgs) -> Result<(Arc<Map>, String, EnvConfig), SimError> {
+    let file = shore::maps::load(&world.map).map_err(shore::ShoreError::from)?;
     let mut cfg = EnvConfig::paper(world.agents);
     cfg.batteries = world.battery;
     cfg.failure_probability = world.failure_probability;
@@ -332,8 +333,11 @@ fn world(world: &WorldArgs) -> Result<(Arc<Map>, String, EnvConfig), String> {
     Ok((Arc::from(file.map), file.name, cfg))
 }
 
-fn json<T: serde::Serialize>(value: &T) -> Result<String, String> {
-    serde_json::to_string(value).map_err(|e| e.to_string())
+fn json<T: serde::Serialize>(value: &T) -> Result<String, SimError> {
+    serde_json::to_string(value).map_err(|source| SimError::Json {
+        what: "--json",
+        source,
+    })
 }
 
 /// Says each file written, on stderr.
@@ -343,14 +347,14 @@ fn say_written(paths: &[PathBuf]) {
     }
 }
 
-fn evaluate(args: EvaluateArgs) -> Result<(), String> {
+fn evaluate(args: EvaluateArgs) -> Result<(), SimError> {
     let (map, name, cfg) = world(&args.world)?;
-    let env = Env::new(map.clone(), cfg.clone(), args.seed).map_err(|e| e.to_string())?;
+    let env = Env::new(map.clone(), cfg.clone(), args.seed)?;
     let policy = match args.planner {
         None => args.policy,
         Some(i) => args.policy.with_planner(i)?,
     };
-    let mut policy = policy.build(&env).map_err(|e| format!("--policy {e}"))?;
+    let mut policy = policy.build(&env)?;
     let max_w = cfg.mission_steps;
     let report = eval::evaluate(
         map.clone(),
@@ -359,8 +363,7 @@ fn evaluate(args: EvaluateArgs) -> Result<(), String> {
         policy.as_mut(),
         args.episodes,
         args.seed,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     if args.json {
         println!("{}", json(&report)?);
     } else {
@@ -377,11 +380,11 @@ fn evaluate(args: EvaluateArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn compare(args: CompareArgs) -> Result<(), String> {
+fn compare(args: CompareArgs) -> Result<(), SimError> {
     let (map, name, cfg) = world(&args.world)?;
     let mut runs = Vec::new();
     for p in &args.policies {
-        let make = |env: &Env| p.build(env).map_err(|e| format!("--policies {e}"));
+        let make = |env: &Env| p.build(env);
         let run = firmware_sim::compare::run_policy(
             &map,
             &cfg,
@@ -394,13 +397,12 @@ fn compare(args: CompareArgs) -> Result<(), String> {
         runs.push(run);
     }
     // References by the name their runs carry (`planner` is `planner:3000`).
-    let env = Env::new(map.clone(), cfg.clone(), args.seed).map_err(|e| e.to_string())?;
+    let env = Env::new(map.clone(), cfg.clone(), args.seed)?;
     let reference_names = args
         .references
         .iter()
         .map(|r| r.build(&env).map(|p| p.name()))
-        .collect::<Result<Vec<_>, String>>()
-        .map_err(|e| format!("--references {e}"))?;
+        .collect::<Result<Vec<_>, SimError>>()?;
     let references: Vec<&str> = reference_names.iter().map(String::as_str).collect();
     let report = firmware_sim::compare::Comparison {
         map: name,
@@ -419,15 +421,15 @@ fn compare(args: CompareArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn run_bench(args: BenchArgs) -> Result<(), String> {
+fn run_bench(args: BenchArgs) -> Result<(), SimError> {
     let (map, name, cfg) = world(&args.world)?;
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
-        return Err("--seconds must be a positive number".into());
+        let value = args.seconds.to_string();
+        return Err(ArgError::new("--seconds", value, "a positive number of seconds").into());
     }
     let duration = Duration::from_secs_f64(args.seconds);
     for observe in [false, true] {
-        let r = bench::throughput(map.clone(), cfg.clone(), duration, observe)
-            .map_err(|e| e.to_string())?;
+        let r = bench::throughput(map.clone(), cfg.clone(), duration, observe)?;
         if args.json {
             println!("{}", json(&r)?);
         } else {
@@ -437,7 +439,7 @@ fn run_bench(args: BenchArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn rollout(args: RolloutArgs) -> Result<(), String> {
+fn rollout(args: RolloutArgs) -> Result<(), SimError> {
     let (map, _, cfg) = world(&args.world)?;
     let views = match args.view {
         View::Shared => Views::Shared,
@@ -448,25 +450,23 @@ fn rollout(args: RolloutArgs) -> Result<(), String> {
 
 /// A fleet's flags, validated into the spec of one mission on `channel`
 /// from `seed`.
-fn mission_spec(fleet: &FleetArgs, channel: &str, seed: u64) -> Result<MissionSpec, String> {
+fn mission_spec(fleet: &FleetArgs, channel: &str, seed: u64) -> Result<MissionSpec, SimError> {
     let name = match fleet.planner {
         None => fleet.policy.clone(),
         Some(i) => fleet.policy.clone().with_planner(i)?,
     };
-    let (policy, planner) = PolicySpec::from_name(&name).map_err(|e| format!("--policy {e}"))?;
+    let (policy, planner) = PolicySpec::from_name(&name)?;
     let mut spec = MissionSpec::new(fleet.agents, policy, seed);
     spec.planner = planner;
-    spec.channel = ChannelSpec::parse(channel, fleet.sf).map_err(|e| format!("--channel: {e}"))?;
+    spec.channel = ChannelSpec::parse(channel, fleet.sf)?;
     spec.steps = fleet.steps;
     spec.batteries = fleet.battery || fleet.charges.is_some();
     spec.charges = fleet.charges.clone();
     if let Some(c) = &spec.charges
         && (c.len() != fleet.agents || c.iter().any(|x| !(0.0..=1.0).contains(x)))
     {
-        return Err(format!(
-            "--charges: need {} fractions in [0, 1], got {c:?}",
-            fleet.agents
-        ));
+        let expected = format!("{} fractions in [0, 1], one a boat", fleet.agents);
+        return Err(ArgError::new("--charges", format!("{c:?}"), expected).into());
     }
     Ok(spec)
 }
@@ -482,8 +482,8 @@ struct ProcessArgs {
 }
 
 /// The map a fleet's flags name.
-fn fleet_map(fleet: &FleetArgs) -> Result<(Arc<Map>, String), String> {
-    let file = shore::maps::load(&fleet.map).map_err(|e| e.to_string())?;
+fn fleet_map(fleet: &FleetArgs) -> Result<(Arc<Map>, String), SimError> {
+    let file = shore::maps::load(&fleet.map).map_err(shore::ShoreError::from)?;
     Ok((Arc::from(file.map), file.name))
 }
 
@@ -492,15 +492,17 @@ fn run_any(
     map: Arc<Map>,
     spec: &MissionSpec,
     processes: ProcessArgs,
-) -> Result<MissionReport, String> {
+) -> Result<MissionReport, SimError> {
     if fleet.runner == Runner::Inprocess {
-        if processes.restart.is_some() {
-            return Err("--restart needs --runner processes".into());
+        let needs_processes =
+            |key, value: String| ArgError::new(key, value, "--runner processes beside it").into();
+        if let Some((boat, step)) = processes.restart {
+            return Err(needs_processes("--restart", format!("{boat}:{step}")));
         }
         if processes.mavlink {
-            return Err("--autopilot mavlink needs --runner processes".into());
+            return Err(needs_processes("--autopilot", "mavlink".into()));
         }
-        return mission::run_inprocess(map, spec).map_err(|e| e.to_string());
+        return Ok(mission::run_inprocess(map, spec)?);
     }
     let workdir = processes.workdir.unwrap_or_else(|| {
         std::env::temp_dir().join(format!("lakepatrol-mission-{}", std::process::id()))
@@ -513,16 +515,17 @@ fn run_any(
         mavlink: processes.mavlink,
         autopilot_outage: processes.outage,
     };
-    run_processes(map, spec, &loopback).map_err(|e| e.to_string())
+    Ok(run_processes(map, spec, &loopback)?)
 }
 
-fn run_mission(args: MissionArgs) -> Result<(), String> {
+fn run_mission(args: MissionArgs) -> Result<(), SimError> {
     let mut spec = mission_spec(&args.fleet, &args.channel, args.seed)?;
     let (map, map_name) = fleet_map(&args.fleet)?;
     spec.progress = !args.json;
     let mavlink = args.autopilot == Autopilot::Mavlink;
     if args.autopilot_outage.is_some() && !mavlink {
-        return Err("--autopilot-outage needs --autopilot mavlink".into());
+        let expected = "--autopilot mavlink beside it";
+        return Err(ArgError::new("--autopilot-outage", "", expected).into());
     }
     let processes = ProcessArgs {
         workdir: args.out.as_deref().map(|d| d.join("boats")),
@@ -534,7 +537,10 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
     if args.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
+            serde_json::to_string_pretty(&report).map_err(|source| SimError::Json {
+                what: "--json",
+                source,
+            })?
         );
     } else {
         print!("{}", report.summary());
@@ -545,7 +551,7 @@ fn run_mission(args: MissionArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn run_sweep(args: SweepArgs) -> Result<(), String> {
+fn run_sweep(args: SweepArgs) -> Result<(), SimError> {
     let mut kinds = vec![LossKind::Iid];
     if args.burst {
         kinds.push(LossKind::Burst);
@@ -569,7 +575,7 @@ fn run_sweep(args: SweepArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn run_batteries(args: BatteriesArgs) -> Result<(), String> {
+fn run_batteries(args: BatteriesArgs) -> Result<(), SimError> {
     let (map, _) = fleet_map(&args.fleet)?;
     let points = batteries::run(&args.channels, args.seeds, |channel, seed, on| {
         let mut spec = mission_spec(&args.fleet, channel, seed)?;

@@ -10,6 +10,7 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
 use crate::env::Env;
+use crate::error::{ArgError, SimError};
 
 /// A policy that commands every boat of an environment.
 pub trait SimPolicy {
@@ -367,12 +368,18 @@ pub enum PolicyName {
 /// What [`PolicyName`] accepts, for its errors.
 pub const POLICY_GRAMMAR: &str = "lawnmower, greedy, random, rollout[:SAMPLES ≥ 1], planner[:ITERATIONS[:HORIZON ≥ 1[:DISCOUNT in (0, 1]]]], planner-carry[:…], a FILE.onnx or FILE.onnx+planner[:…]";
 
-impl std::str::FromStr for PolicyName {
-    type Err = String;
+/// A name [`PolicyName`] does not know (the flag that gave it is the
+/// caller's to name: clap names it).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0:?} is not a policy: expected {POLICY_GRAMMAR}")]
+pub struct UnknownPolicy(pub String);
 
-    fn from_str(name: &str) -> Result<PolicyName, String> {
-        let unknown = || format!("{name:?} is not a policy: expected {POLICY_GRAMMAR}");
-        let budget = |rest: &str| -> Result<PlannerConfig, String> {
+impl std::str::FromStr for PolicyName {
+    type Err = UnknownPolicy;
+
+    fn from_str(name: &str) -> Result<PolicyName, UnknownPolicy> {
+        let unknown = || UnknownPolicy(name.to_string());
+        let budget = |rest: &str| -> Result<PlannerConfig, UnknownPolicy> {
             match rest.strip_prefix(':') {
                 None if rest.is_empty() => Ok(PlannerConfig::default()),
                 Some(b) => planner_config(b).ok_or_else(unknown),
@@ -426,13 +433,17 @@ impl std::str::FromStr for PolicyName {
 
 impl PolicyName {
     /// The policy on `env`'s map and fleet (a model is checked against them).
-    pub fn build(&self, env: &Env) -> Result<Box<dyn SimPolicy>, String> {
+    pub fn build(&self, env: &Env) -> Result<Box<dyn SimPolicy>, SimError> {
         let PolicyName::Model { path, planner } = self else {
-            return self
-                .baseline()
-                .ok_or_else(|| format!("{self:?} needs an environment"));
+            // Every policy but a model is a baseline: this never refuses.
+            return self.baseline().ok_or_else(|| {
+                ArgError::new("--policy", format!("{self:?}"), "a baseline").into()
+            });
         };
-        let model = ModelPolicy::load(path, env).map_err(|e| format!("{}: {e}", path.display()))?;
+        let model = ModelPolicy::load(path, env).map_err(|source| SimError::Model {
+            path: path.clone(),
+            source,
+        })?;
         Ok(match planner {
             Some(config) => Box::new(model.with_planner(*config)),
             None => Box::new(model),
@@ -462,7 +473,7 @@ impl PolicyName {
     /// With the fleet planner deciding at `iterations` a decision (the
     /// `--planner I` flag): a model or greedy becomes its warm start; the
     /// other policies cannot be one.
-    pub fn with_planner(self, iterations: u32) -> Result<PolicyName, String> {
+    pub fn with_planner(self, iterations: u32) -> Result<PolicyName, ArgError> {
         let config = PlannerConfig {
             iterations,
             ..PlannerConfig::default()
@@ -479,8 +490,12 @@ impl PolicyName {
                 config,
                 carry: false,
             }),
-            other => Err(format!(
-                "--planner with --policy {other:?}: expected a FILE.onnx or greedy as the planner's warm start"
+            other => Err(ArgError::new(
+                "--planner",
+                iterations.to_string(),
+                format!(
+                    "a --policy of FILE.onnx or greedy as the planner's warm start, not {other:?}"
+                ),
             )),
         }
     }
@@ -595,7 +610,6 @@ impl SimPolicy for ModelPolicy {
 }
 
 /// A policy by name ([`PolicyName`]), on `env`'s map and fleet.
-pub fn by_name(name: &str, env: &Env) -> Result<Box<dyn SimPolicy>, String> {
-    let parsed: PolicyName = name.parse().map_err(|e| format!("--policy {e}"))?;
-    parsed.build(env).map_err(|e| format!("--policy {e}"))
+pub fn by_name(name: &str, env: &Env) -> Result<Box<dyn SimPolicy>, SimError> {
+    name.parse::<PolicyName>()?.build(env)
 }

@@ -10,6 +10,7 @@ use onboard::no_heap::world::observation::View;
 use protocol::Move;
 
 use crate::env::{Env, EnvConfig, episode_seed};
+use crate::error::SimError;
 
 /// Whose observation is written each step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -29,9 +30,9 @@ pub fn write(
     seed: u64,
     views: Views,
     out: &Path,
-) -> Result<(), String> {
+) -> Result<(), SimError> {
     let n = cfg.agents;
-    let mut env = Env::new(map, cfg, episode_seed(seed, 0)).map_err(|e| e.to_string())?;
+    let mut env = Env::new(map, cfg, episode_seed(seed, 0))?;
     let mut bytes = Vec::new();
     let mut obs = vec![0.0f32; env.observation_len()];
     let mut record = |env: &Env, bytes: &mut Vec<u8>| {
@@ -48,9 +49,9 @@ pub fn write(
     let mut k = 0usize;
     while !env.done() {
         let moves: Vec<Move> = (0..n).map(|i| Move::ACTIONS[(3 * k + 5 * i) % 8]).collect();
-        env.step(&moves).map_err(|e| e.to_string())?;
+        env.step(&moves)?;
         record(&env, &mut bytes);
         k += 1;
     }
-    std::fs::write(out, bytes).map_err(|e| format!("cannot write {}: {e}", out.display()))
+    std::fs::write(out, bytes).map_err(SimError::io(out))
 }

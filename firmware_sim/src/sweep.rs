@@ -11,6 +11,7 @@
 use std::fmt::Write as _;
 
 use crate::compare::Interval;
+use crate::error::{ArgError, SimError};
 use crate::mission::MissionReport;
 
 /// The bad state's exit probability per frame: bursts of 1 / 0.333… = 3.
@@ -92,13 +93,13 @@ pub fn run(
     kinds: &[LossKind],
     losses: &[f64],
     seeds: u64,
-    mut mission: impl FnMut(&str, u64) -> Result<MissionReport, String>,
-) -> Result<Sweep, String> {
+    mut mission: impl FnMut(&str, u64) -> Result<MissionReport, SimError>,
+) -> Result<Sweep, SimError> {
     if let Some(bad) = losses.iter().find(|p| !(0.0..1.0).contains(*p)) {
-        return Err(format!("--losses: each in [0, 1), got {bad}"));
+        return Err(ArgError::new("--losses", bad.to_string(), "each in [0, 1)").into());
     }
     if seeds == 0 {
-        return Err("--seeds: at least 1".into());
+        return Err(ArgError::new("--seeds", "0", "at least 1").into());
     }
     let perfect = (0..seeds)
         .map(|seed| mission("perfect", seed))
@@ -222,13 +223,17 @@ impl Sweep {
         &self,
         dir: &std::path::Path,
         what: &str,
-    ) -> Result<Vec<std::path::PathBuf>, String> {
-        std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+    ) -> Result<Vec<std::path::PathBuf>, SimError> {
+        std::fs::create_dir_all(dir).map_err(SimError::io(dir))?;
         let csv = dir.join("sweep.csv");
-        std::fs::write(&csv, self.csv()).map_err(|e| format!("{}: {e}", csv.display()))?;
+        std::fs::write(&csv, self.csv()).map_err(SimError::io(&csv))?;
         let svg = dir.join("retention.svg");
-        shore::plot::write_retention(&svg, what, &self.series())
-            .map_err(|e| format!("{}: {e}", svg.display()))?;
+        shore::plot::write_retention(&svg, what, &self.series()).map_err(|e| {
+            SimError::Lake(shore::ShoreError::Picture {
+                path: svg.clone(),
+                what: e.to_string(),
+            })
+        })?;
         Ok(vec![csv, svg])
     }
 }

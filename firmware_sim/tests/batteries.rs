@@ -7,17 +7,18 @@ mod common;
 
 use firmware_sim::batteries::{self, BatteryPoint};
 use firmware_sim::channel::ChannelSpec;
+use firmware_sim::error::SimError;
 use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
 use onboard::no_heap::pilot::FallbackKind;
 
-fn greedy_mission(channel: &str, seed: u64, on: bool) -> Result<MissionReport, String> {
+fn greedy_mission(channel: &str, seed: u64, on: bool) -> Result<MissionReport, SimError> {
     let mut spec = MissionSpec::new(2, PolicySpec::Baseline(FallbackKind::Greedy), seed);
     spec.steps = 10;
     spec.channel = ChannelSpec::parse(channel, 9)?;
     // Boat 0 starts with a tenth of a charge: it dies within the mission.
     spec.batteries = on;
     spec.charges = on.then(|| vec![0.1, 1.0]);
-    mission::run_inprocess(common::map14(), &spec).map_err(|e| e.to_string())
+    Ok(mission::run_inprocess(common::map14(), &spec)?)
 }
 
 #[test]
@@ -74,11 +75,13 @@ fn a_row_is_the_one_worked_out_by_hand() {
 
 #[test]
 fn bad_scenario_arguments_are_refused_by_name() {
-    let never = |_: &str, _: u64, _: bool| -> Result<MissionReport, String> {
+    let never = |_: &str, _: u64, _: bool| -> Result<MissionReport, SimError> {
         unreachable!("no mission runs")
     };
-    let e = batteries::run(&["perfect".into()], 1, never).unwrap_err();
-    assert!(e.starts_with("--seeds 1"), "{e}");
-    let e = batteries::run(&[], 5, never).unwrap_err();
+    let e = batteries::run(&["perfect".into()], 1, never)
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("--seeds \"1\": expected at least 2"), "{e}");
+    let e = batteries::run(&[], 5, never).unwrap_err().to_string();
     assert!(e.starts_with("--channel"), "{e}");
 }

@@ -17,13 +17,15 @@ fn specs_parse_print_and_refuse_by_name() {
     assert_eq!(ChannelSpec::parse(&s.to_string(), 9).unwrap(), s);
     assert!(ChannelSpec::parse("perfect", 9).unwrap().is_perfect());
     for (bad, word) in [
-        ("loss:1.5", "probability"),
-        ("loss:x", "not a number"),
-        ("teleport:1", "unknown channel part"),
+        ("loss:1.5", "a probability in [0, 1]"),
+        ("loss:x", "a probability in [0, 1]"),
+        ("teleport:1", "parts joined by +"),
         ("partition:0:5", "FROM-TO"),
     ] {
-        let e = ChannelSpec::parse(bad, 9).unwrap_err();
-        assert!(e.contains(word), "{bad}: {e}");
+        let e = ChannelSpec::parse(&format!("dup:0.1+{bad}"), 9).unwrap_err();
+        // The refused part is named, not the whole spec.
+        assert_eq!((e.key, e.value.as_str()), ("--channel", bad));
+        assert!(e.expected.contains(word), "{bad}: {e}");
     }
 }
 

@@ -7,7 +7,7 @@ mod common;
 use firmware_sim::compare::{Interval, PolicyRun, pair, run_policy};
 use firmware_sim::env::{Env, EnvConfig};
 use firmware_sim::eval::evaluate;
-use firmware_sim::policy::{SimPolicy, by_name};
+use firmware_sim::policy::by_name;
 
 #[test]
 fn the_interval_is_1_96_standard_errors() {
@@ -46,7 +46,7 @@ fn runs_match_the_serial_evaluation_whatever_the_threads() {
     let map = common::map14();
     let cfg = EnvConfig::paper(2);
     for name in ["planner:50", "planner-carry:50"] {
-        let make = |env: &Env| -> Result<Box<dyn SimPolicy>, String> { by_name(name, env) };
+        let make = |env: &Env| by_name(name, env);
         let one = run_policy(&map, &cfg, &make, 12, 5, 1).unwrap();
         let three = run_policy(&map, &cfg, &make, 12, 5, 3).unwrap();
         assert_eq!(one.policy, name);

@@ -6,6 +6,7 @@
 mod common;
 
 use firmware_sim::channel::{ChannelSpec, Impairment};
+use firmware_sim::error::SimError;
 use firmware_sim::mission::{self, MissionSpec, PolicySpec};
 use firmware_sim::sweep::{self, BURST_LEAVE, LossKind};
 use onboard::no_heap::pilot::FallbackKind;
@@ -49,7 +50,7 @@ fn a_sweep_of_real_missions_keeps_its_books() {
             let mut spec = MissionSpec::new(2, PolicySpec::Baseline(FallbackKind::Greedy), seed);
             spec.steps = 8;
             spec.channel = ChannelSpec::parse(channel, 9)?;
-            mission::run_inprocess(map.clone(), &spec).map_err(|e| e.to_string())
+            Ok(mission::run_inprocess(map.clone(), &spec)?)
         },
     )
     .unwrap();
@@ -87,11 +88,15 @@ fn a_sweep_of_real_missions_keeps_its_books() {
 
 #[test]
 fn bad_sweep_arguments_are_refused_by_name() {
-    let never = |_: &str, _: u64| -> Result<mission::MissionReport, String> {
+    let never = |_: &str, _: u64| -> Result<mission::MissionReport, SimError> {
         unreachable!("no mission runs")
     };
-    let e = sweep::run(&[LossKind::Iid], &[0.1, 1.0], 2, never).unwrap_err();
+    let e = sweep::run(&[LossKind::Iid], &[0.1, 1.0], 2, never)
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("--losses"), "{e}");
-    let e = sweep::run(&[LossKind::Iid], &[0.1], 0, never).unwrap_err();
+    let e = sweep::run(&[LossKind::Iid], &[0.1], 0, never)
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("--seeds"), "{e}");
 }

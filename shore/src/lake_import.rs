@@ -13,6 +13,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::error::ShoreError;
 use geo::{BoundingRect, Intersects, MultiPolygon, Point};
 use onboard::no_heap::capacity::{MAX_CELLS, MAX_DEPLOY};
 use onboard::no_heap::world::geo::{GeoFrame, GridPoint};
@@ -54,25 +55,29 @@ impl Imported {
 
 /// The outline of a GeoJSON text: every Polygon and MultiPolygon in it
 /// (a geometry, a feature or a feature collection), as one MultiPolygon.
-pub fn outline_from_geojson(text: &str) -> Result<MultiPolygon<f64>, String> {
-    let gj: geojson::GeoJson = text.parse().map_err(|e| format!("not GeoJSON: {e}"))?;
+pub fn outline_from_geojson(text: &str) -> Result<MultiPolygon<f64>, ShoreError> {
+    let gj: geojson::GeoJson = text
+        .parse()
+        .map_err(|e| ShoreError::content(format!("not GeoJSON: {e}")))?;
     let collection = geo::GeometryCollection::<f64>::try_from(&gj)
-        .map_err(|e| format!("not GeoJSON geometry: {e}"))?;
+        .map_err(|e| ShoreError::content(format!("not GeoJSON geometry: {e}")))?;
     let mut polygons = Vec::new();
     for (i, g) in collection.into_iter().enumerate() {
         match g {
             geo::Geometry::Polygon(p) => polygons.push(p),
             geo::Geometry::MultiPolygon(m) => polygons.extend(m),
             other => {
-                return Err(format!(
+                return Err(ShoreError::content(format!(
                     "geometry {i} is a {}: a lake outline is a Polygon or MultiPolygon",
                     kind(&other)
-                ));
+                )));
             }
         }
     }
     if polygons.is_empty() {
-        return Err("no Polygon or MultiPolygon in the file".into());
+        return Err(ShoreError::content(
+            "no Polygon or MultiPolygon in the file",
+        ));
     }
     Ok(MultiPolygon(polygons))
 }
@@ -80,28 +85,30 @@ pub fn outline_from_geojson(text: &str) -> Result<MultiPolygon<f64>, String> {
 /// The outline of an ESRI shapefile (`.shp`, its `.shx` beside it):
 /// every polygon in it, as one MultiPolygon. Its `.prj`, if present, must
 /// be geographic WGS84 (EPSG:4326); a projected one is refused.
-pub fn outline_from_shapefile(path: &Path) -> Result<MultiPolygon<f64>, String> {
+pub fn outline_from_shapefile(path: &Path) -> Result<MultiPolygon<f64>, ShoreError> {
     let prj = path.with_extension("prj");
     if let Ok(text) = std::fs::read_to_string(&prj) {
         let wgs84 = text.contains("WGS_1984") || text.contains("WGS 84") || text.contains("WGS84");
         if text.trim_start().starts_with("PROJCS") || !wgs84 {
             let head: String = text.chars().take(60).collect();
-            return Err(format!(
-                "{}: the coordinates are not WGS84 longitude/latitude ({head}…): reproject the layer to EPSG:4326",
-                prj.display()
-            ));
+            return Err(ShoreError::Content {
+                file: Some(prj),
+                what: format!(
+                    "the coordinates are not WGS84 longitude/latitude ({head}…): reproject the layer to EPSG:4326"
+                ),
+            });
         }
     }
     let shapes = shapefile::read_shapes_as::<_, shapefile::Polygon>(path)
-        .map_err(|e| format!("not a shapefile of polygons: {e}"))?;
+        .map_err(|e| ShoreError::content(format!("not a shapefile of polygons: {e}")))?;
     let mut polygons = Vec::new();
     for shape in shapes {
         let m = MultiPolygon::<f64>::try_from(shape)
-            .map_err(|e| format!("a polygon of the shapefile: {e:?}"))?;
+            .map_err(|e| ShoreError::content(format!("a polygon of the shapefile: {e:?}")))?;
         polygons.extend(m);
     }
     if polygons.is_empty() {
-        return Err("no polygon in the shapefile".into());
+        return Err(ShoreError::content("no polygon in the shapefile"));
     }
     Ok(MultiPolygon(polygons))
 }
@@ -122,41 +129,47 @@ const MAX_SIDE: usize = 255;
 
 /// Lays `outline` on a grid of `spec.cell_size_m`, north up, its origin
 /// the outline's north-west corner.
-pub fn rasterize(outline: &MultiPolygon<f64>, spec: &ImportSpec) -> Result<Imported, String> {
+pub fn rasterize(outline: &MultiPolygon<f64>, spec: &ImportSpec) -> Result<Imported, ShoreError> {
     let s = spec.cell_size_m;
     if !(s.is_finite() && s > 0.0) {
-        return Err(format!(
-            "--cell-size-m {s}: must be a positive number of metres"
-        ));
+        return Err(ShoreError::Arg {
+            key: "--cell-size-m",
+            what: format!("{s}: expected a positive number of metres"),
+        });
     }
-    let rect = outline.bounding_rect().ok_or("the outline has no points")?;
+    let rect = outline
+        .bounding_rect()
+        .ok_or_else(|| ShoreError::content("the outline has no points"))?;
     let (min, max) = (rect.min(), rect.max());
     let finite = [min.x, min.y, max.x, max.y].iter().all(|v| v.is_finite());
     if !finite || min.x < -180.0 || max.x > 180.0 || min.y < -90.0 || max.y > 90.0 {
-        return Err(format!(
+        return Err(ShoreError::content(format!(
             "the outline's coordinates ({:.4}, {:.4})..({:.4}, {:.4}) are not longitude/latitude in degrees (WGS84, [lon, lat] as GeoJSON orders them)",
             min.x, min.y, max.x, max.y
-        ));
+        )));
     }
     if max.x - min.x > 180.0 {
-        return Err(format!(
+        return Err(ShoreError::content(format!(
             "the outline spans {:.1}° of longitude, from {:.4} to {:.4}: it crosses the antimeridian (±180°), which one grid cannot; give its longitudes continuously (e.g. 179.9 to 180.1 as -180.1 ..) or split the lake",
             max.x - min.x,
             min.x,
             max.x
-        ));
+        )));
     }
     let (origin_lat, origin_lon) = spec.origin.unwrap_or((max.y, min.x));
     if origin_lat < max.y || origin_lon > min.x {
-        return Err(format!(
-            "--origin [{origin_lat}, {origin_lon}] is not north-west of the whole outline (it reaches [{:.6}, {:.6}])",
-            max.y, min.x
-        ));
+        return Err(ShoreError::Arg {
+            key: "--origin",
+            what: format!(
+                "[{origin_lat}, {origin_lon}] is not north-west of the whole outline (it reaches [{:.6}, {:.6}])",
+                max.y, min.x
+            ),
+        });
     }
     let frame = GeoFrame::new(origin_lat, origin_lon, 0.0, s).ok_or_else(|| {
-        format!(
+        ShoreError::content(format!(
             "the grid's north-west corner at latitude {origin_lat:.4}: the frame needs it within ±89°"
-        )
+        ))
     })?;
     let far = frame.to_grid(min.y, max.x);
     let (rows, cols) = (far.row.ceil().max(1.0), far.col.ceil().max(1.0));
@@ -169,10 +182,10 @@ pub fn rasterize(outline: &MultiPolygon<f64>, spec: &ImportSpec) -> Result<Impor
             .max(rows / MAX_SIDE as f64)
             .max(cols / MAX_SIDE as f64);
         let fits = (s * factor * 1.02 + 1.0).ceil();
-        return Err(format!(
+        return Err(ShoreError::content(format!(
             "at {s} m the lake needs {rows}×{cols} = {} cells, more than the boat's {MAX_CELLS} (sides at most {MAX_SIDE}): a cell size of {fits} m or more fits",
             rows * cols
-        ));
+        )));
     }
     let (rows, cols) = (rows as usize, cols as usize);
     let cell_centre = |r: usize, c: usize| {
@@ -191,9 +204,9 @@ pub fn rasterize(outline: &MultiPolygon<f64>, spec: &ImportSpec) -> Result<Impor
         }
     }
     if !water.iter().any(|&w| w) {
-        return Err(format!(
+        return Err(ShoreError::content(format!(
             "no cell centre of the {rows}×{cols} grid at {s} m lies in the outline: no water cell (a smaller cell size may find some)"
-        ));
+        )));
     }
     let importance = importance(&frame, rows, cols, &water, spec.importance.as_deref())?;
     let deploy = match &spec.deploy {
@@ -221,12 +234,15 @@ fn importance(
     cols: usize,
     water: &[bool],
     samples: Option<&[(f64, f64, f64)]>,
-) -> Result<Vec<f32>, String> {
+) -> Result<Vec<f32>, ShoreError> {
     let Some(samples) = samples else {
         return Ok(water.iter().map(|&w| if w { 1.0 } else { 0.0 }).collect());
     };
     if samples.is_empty() {
-        return Err("--importance: no sample points".into());
+        return Err(ShoreError::Arg {
+            key: "--importance",
+            what: "no sample points".into(),
+        });
     }
     let points: Vec<GridPoint> = samples
         .iter()
@@ -278,17 +294,20 @@ fn snap_deploy(
     cols: usize,
     water: &[bool],
     points: &[(f64, f64)],
-) -> Result<Vec<Cell>, String> {
+) -> Result<Vec<Cell>, ShoreError> {
     if points.is_empty() || points.len() > MAX_DEPLOY {
-        return Err(format!(
-            "--deploy: {} points; give 1 to {MAX_DEPLOY}",
-            points.len()
-        ));
+        return Err(ShoreError::Arg {
+            key: "--deploy",
+            what: format!("{} points; expected 1 to {MAX_DEPLOY}", points.len()),
+        });
     }
     let mut out: Vec<Cell> = Vec::new();
     for &(lat, lon) in points {
         if !(lat.is_finite() && lon.is_finite()) {
-            return Err(format!("--deploy: ({lat}, {lon}) is not a position"));
+            return Err(ShoreError::Arg {
+                key: "--deploy",
+                what: format!("({lat}, {lon}) is not a position"),
+            });
         }
         let p = frame.to_grid(lat, lon);
         let nearest = (0..rows * cols)
@@ -356,7 +375,7 @@ fn shore_deploy(rows: usize, cols: usize, water: &[bool]) -> Vec<Cell> {
 
 /// Sample points from CSV text: `lat,lon,value` a line (a first line that
 /// is not numbers is a header); errors name the line.
-pub fn points_csv(text: &str) -> Result<Vec<(f64, f64, f64)>, String> {
+pub fn points_csv(text: &str) -> Result<Vec<(f64, f64, f64)>, ShoreError> {
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         if line.trim().is_empty() {
@@ -370,10 +389,10 @@ pub fn points_csv(text: &str) -> Result<Vec<(f64, f64, f64)>, String> {
             }
             None if i == 0 => continue,
             _ => {
-                return Err(format!(
+                return Err(ShoreError::content(format!(
                     "line {}: expected lat,lon,value (three numbers), got {line:?}",
                     i + 1
-                ));
+                )));
             }
         }
     }
@@ -382,8 +401,8 @@ pub fn points_csv(text: &str) -> Result<Vec<(f64, f64, f64)>, String> {
 
 /// Writes the map folder and checks it with the boat's own loader; returns
 /// the files written.
-pub fn write(dir: &Path, lake: &Imported) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+pub fn write(dir: &Path, lake: &Imported) -> Result<Vec<PathBuf>, ShoreError> {
+    std::fs::create_dir_all(dir).map_err(ShoreError::io(dir))?;
     let grid = |value: &dyn Fn(usize) -> f32| {
         let mut text = String::new();
         for r in 0..lake.rows {
@@ -425,11 +444,11 @@ pub fn write(dir: &Path, lake: &Imported) -> Result<Vec<PathBuf>, String> {
     let mut written = Vec::new();
     for (name, text) in files {
         let path = dir.join(name);
-        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        std::fs::write(&path, text).map_err(ShoreError::io(&path))?;
         written.push(path);
     }
     // The boat's loader is the judge: what it refuses is not a lake.
-    onboard::boat::map_file::load(dir).map_err(|e| e.to_string())?;
+    onboard::boat::map_file::load(dir)?;
     Ok(written)
 }
 
@@ -454,7 +473,7 @@ pub struct ImportRequest {
 
 /// Reads the request's files, lays the grid and writes the map folder;
 /// returns the lake and the paths written. Every error names its file.
-pub fn import(req: &ImportRequest) -> Result<(Imported, Vec<PathBuf>), String> {
+pub fn import(req: &ImportRequest) -> Result<(Imported, Vec<PathBuf>), ShoreError> {
     let shapefile = req
         .outline
         .extension()
@@ -462,17 +481,15 @@ pub fn import(req: &ImportRequest) -> Result<(Imported, Vec<PathBuf>), String> {
     let outline = if shapefile {
         outline_from_shapefile(&req.outline)
     } else {
-        let text = std::fs::read_to_string(&req.outline)
-            .map_err(|e| format!("--outline {}: {e}", req.outline.display()))?;
+        let text = std::fs::read_to_string(&req.outline).map_err(ShoreError::io(&req.outline))?;
         outline_from_geojson(&text)
     }
-    .map_err(|e| format!("{}: {e}", req.outline.display()))?;
+    .map_err(|e| e.in_file(&req.outline))?;
     let importance = match &req.importance {
         None => None,
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| format!("--importance {}: {e}", p.display()))?;
-            Some(points_csv(&text).map_err(|e| format!("{}: {e}", p.display()))?)
+            let text = std::fs::read_to_string(p).map_err(ShoreError::io(p))?;
+            Some(points_csv(&text).map_err(|e| e.in_file(p))?)
         }
     };
     let spec = ImportSpec {
@@ -482,7 +499,7 @@ pub fn import(req: &ImportRequest) -> Result<(Imported, Vec<PathBuf>), String> {
         deploy: req.deploy.clone(),
         origin: req.origin,
     };
-    let lake = rasterize(&outline, &spec).map_err(|e| format!("{}: {e}", req.outline.display()))?;
+    let lake = rasterize(&outline, &spec).map_err(|e| e.in_file(&req.outline))?;
     let written = write(&req.out, &lake)?;
     Ok((lake, written))
 }

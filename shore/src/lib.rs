@@ -10,6 +10,8 @@
 //! reward). May not: simulate (the ground truth is `firmware_sim`'s) or
 //! hold a rule of the lake of its own.
 
+pub mod error;
+pub use error::ShoreError;
 pub mod lake_import;
 pub mod maps;
 pub mod plot;

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
-use shore::{lake_import, maps, review};
+use shore::{ShoreError, lake_import, maps, review};
 
 #[derive(Parser)]
 #[command(
@@ -94,7 +94,7 @@ struct ReviewArgs {
     logs: Vec<PathBuf>,
 }
 
-fn run_import(args: ImportArgs) -> Result<(), String> {
+fn run_import(args: ImportArgs) -> Result<(), ShoreError> {
     let started = Instant::now();
     let name = args.name.clone().unwrap_or_else(|| {
         args.out
@@ -120,8 +120,8 @@ fn run_import(args: ImportArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn run_review(args: ReviewArgs) -> Result<(), String> {
-    let file = maps::load(&args.map).map_err(|e| e.to_string())?;
+fn run_review(args: ReviewArgs) -> Result<(), ShoreError> {
+    let file = maps::load(&args.map)?;
     let logs = args
         .logs
         .iter()

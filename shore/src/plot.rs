@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::error::ShoreError;
 use onboard::no_heap::world::Map;
 use onboard::no_heap::world::observation::AGENT_COLOURS;
 use plotters::prelude::*;
@@ -303,17 +304,20 @@ pub fn write_folder(
     max_idleness: u32,
     maps: Maps<'_>,
     (title, summary): (&str, &str),
-) -> Result<Vec<PathBuf>, String> {
-    let named = |e: &dyn std::fmt::Display| format!("{}: {e}", dir.display());
-    std::fs::create_dir_all(dir).map_err(|e| named(&e))?;
+) -> Result<Vec<PathBuf>, ShoreError> {
+    std::fs::create_dir_all(dir).map_err(ShoreError::io(dir))?;
     let mut written = Vec::new();
     if let Some((name, text)) = json {
         let path = dir.join(name);
-        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        std::fs::write(&path, text).map_err(ShoreError::io(&path))?;
         written.push(path);
     }
-    let pictures = write_maps(dir, map, caption, max_idleness, maps).map_err(|e| named(&e))?;
-    let index = write_index(dir, title, summary, &pictures).map_err(|e| named(&e))?;
+    let pictures =
+        write_maps(dir, map, caption, max_idleness, maps).map_err(|e| ShoreError::Picture {
+            path: dir.to_path_buf(),
+            what: e.to_string(),
+        })?;
+    let index = write_index(dir, title, summary, &pictures).map_err(ShoreError::io(dir))?;
     written.extend(pictures);
     written.push(index);
     Ok(written)

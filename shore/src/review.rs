@@ -14,6 +14,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use crate::error::ShoreError;
 use onboard::boat::event_log::{self, End, Record, Start, StepRecord};
 use onboard::no_heap::agent::{DecisionSource as D, Event, Rejected};
 use onboard::no_heap::world::reward::{COLLISION_PENALTY, mean_weighted_idleness};
@@ -40,8 +41,8 @@ pub struct BoatLog {
 
 impl BoatLog {
     /// Reads `path`: one boat's log (every `start` must name the same boat).
-    pub fn read(path: &Path) -> Result<BoatLog, String> {
-        let log = event_log::read(path).map_err(|e| e.to_string())?;
+    pub fn read(path: &Path) -> Result<BoatLog, ShoreError> {
+        let log = event_log::read(path)?;
         let mut out = BoatLog {
             path: path.to_path_buf(),
             boat: 0,
@@ -59,16 +60,18 @@ impl BoatLog {
                         && (first.boat, first.fleet_size, first.mission_steps)
                             != (s.boat, s.fleet_size, s.mission_steps)
                     {
-                        return Err(format!(
-                            "{}: a start of boat {} ({} boats, {} steps) after one of boat {} ({} boats, {} steps): one log per boat and mission",
-                            path.display(),
-                            s.boat,
-                            s.fleet_size,
-                            s.mission_steps,
-                            first.boat,
-                            first.fleet_size,
-                            first.mission_steps
-                        ));
+                        return Err(ShoreError::Log {
+                            file: path.to_path_buf(),
+                            what: format!(
+                                "a start of boat {} ({} boats, {} steps) after one of boat {} ({} boats, {} steps): one log per boat and mission",
+                                s.boat,
+                                s.fleet_size,
+                                s.mission_steps,
+                                first.boat,
+                                first.fleet_size,
+                                first.mission_steps
+                            ),
+                        });
                     }
                     out.boat = s.boat;
                     out.starts.push(s);
@@ -87,10 +90,10 @@ impl BoatLog {
             }
         }
         if out.starts.is_empty() {
-            return Err(format!(
-                "{}: no start record: not an event log of onboard run",
-                path.display()
-            ));
+            return Err(ShoreError::Log {
+                file: path.to_path_buf(),
+                what: "no start record: not an event log of onboard run".into(),
+            });
         }
         Ok(out)
     }
@@ -147,51 +150,56 @@ fn cell(c: [u8; 2]) -> Cell {
 }
 
 /// Reviews the mission of `logs` (one per boat, any order) on `map`.
-pub fn review(map: &Map, logs: &[BoatLog]) -> Result<Review, String> {
-    let first = logs.first().ok_or("no event logs given")?;
+pub fn review(map: &Map, logs: &[BoatLog]) -> Result<Review, ShoreError> {
+    let first = logs.first().ok_or(ShoreError::NoLogs)?;
     let (fleet, steps) = (first.start().fleet_size, first.start().mission_steps);
     for l in logs {
         let s = l.start();
         if (s.fleet_size, s.mission_steps) != (fleet, steps) {
-            return Err(format!(
-                "{}: a mission of {} boats and {} steps, {} says {fleet} and {steps}",
-                l.path.display(),
-                s.fleet_size,
-                s.mission_steps,
-                first.path.display()
-            ));
+            return Err(ShoreError::Log {
+                file: l.path.clone(),
+                what: format!(
+                    "a mission of {} boats and {} steps, {} says {fleet} and {steps}",
+                    s.fleet_size,
+                    s.mission_steps,
+                    first.path.display()
+                ),
+            });
         }
         if (usize::from(s.map_rows), usize::from(s.map_cols)) != (map.rows(), map.cols())
             || s.map_fingerprint != hex::encode(map.short_fingerprint())
         {
-            return Err(format!(
-                "{}: written on a {}×{} map (fingerprint {}), not this {}×{} one ({}): pass the boats' map with --map",
-                l.path.display(),
-                s.map_rows,
-                s.map_cols,
-                s.map_fingerprint,
-                map.rows(),
-                map.cols(),
-                hex::encode(map.short_fingerprint())
-            ));
+            return Err(ShoreError::Log {
+                file: l.path.clone(),
+                what: format!(
+                    "written on a {}×{} map (fingerprint {}), not this {}×{} one ({}): pass the boats' map with --map",
+                    s.map_rows,
+                    s.map_cols,
+                    s.map_fingerprint,
+                    map.rows(),
+                    map.cols(),
+                    hex::encode(map.short_fingerprint())
+                ),
+            });
         }
         if l.boat >= fleet {
-            return Err(format!(
-                "{}: boat {} is not in a fleet of {fleet}",
-                l.path.display(),
-                l.boat
-            ));
+            return Err(ShoreError::Log {
+                file: l.path.clone(),
+                what: format!("boat {} is not in a fleet of {fleet}", l.boat),
+            });
         }
     }
     let mut logs: Vec<&BoatLog> = logs.iter().collect();
     logs.sort_by_key(|l| l.boat);
     if let Some(w) = logs.windows(2).find(|w| w[0].boat == w[1].boat) {
-        return Err(format!(
-            "{} and {}: two logs of boat {}",
-            w[0].path.display(),
-            w[1].path.display(),
-            w[0].boat
-        ));
+        return Err(ShoreError::Log {
+            file: w[1].path.clone(),
+            what: format!(
+                "two logs of boat {}: this one and {}",
+                w[0].boat,
+                w[0].path.display()
+            ),
+        });
     }
     let n = steps as usize;
     let trajectories: Vec<Vec<Cell>> = logs.iter().map(|l| trajectory(l, n)).collect();
@@ -402,8 +410,11 @@ pub fn write_folder(
     map: &Map,
     r: &Review,
     logs: &[BoatLog],
-) -> Result<Vec<PathBuf>, String> {
-    let json = serde_json::to_string_pretty(r).map_err(|e| e.to_string())?;
+) -> Result<Vec<PathBuf>, ShoreError> {
+    let json = serde_json::to_string_pretty(r).map_err(|source| ShoreError::Json {
+        what: "review.json",
+        source,
+    })?;
     let start = logs.iter().min_by_key(|l| l.boat).map(|l| &l.starts[0]);
     let policy = start.map_or_else(String::new, |s| match &s.model {
         Some(m) => format!("model {m}"),

@@ -60,7 +60,7 @@ fn spec(cell: f64) -> ImportSpec {
     }
 }
 
-fn import(geojson: &str, spec: &ImportSpec) -> Result<Imported, String> {
+fn import(geojson: &str, spec: &ImportSpec) -> Result<Imported, shore::ShoreError> {
     let outline: MultiPolygon<f64> = lake_import::outline_from_geojson(geojson)?;
     lake_import::rasterize(&outline, spec)
 }
@@ -165,7 +165,9 @@ fn a_shapefile_outline_is_the_same_lake_as_its_geojson() {
         r#"PROJCS["WGS_1984_UTM_Zone_21S",GEOGCS["GCS_WGS_1984"]]"#,
     )
     .unwrap();
-    let e = lake_import::outline_from_shapefile(&shp).unwrap_err();
+    let e = lake_import::outline_from_shapefile(&shp)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("lake.prj: the coordinates are not WGS84") && e.contains("EPSG:4326"),
         "{e}"
@@ -180,28 +182,32 @@ fn what_cannot_make_a_lake_is_refused_by_name() {
         r#"{"type": "Polygon", "coordinates": [[[179.95, -17.0], [-179.95, -17.0], [-179.95, -17.1], [179.95, -17.1], [179.95, -17.0]]]}"#,
         &spec(100.0),
     )
-    .unwrap_err();
+    .unwrap_err().to_string();
     assert!(e.contains("crosses the antimeridian"), "{e}");
     // Not a polygon.
     let e = import(
         r#"{"type": "LineString", "coordinates": [[0.0, 0.0], [0.1, 0.1]]}"#,
         &spec(100.0),
     )
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("is a LineString"), "{e}");
     // A pond smaller than a cell: no cell centre in it.
-    let e = import(&polygon(&[ring(-25.3, -57.1, 20.0)]), &spec(500.0)).unwrap_err();
+    let e = import(&polygon(&[ring(-25.3, -57.1, 20.0)]), &spec(500.0))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("no water cell"), "{e}");
     // Latitude and longitude swapped (a common slip): out of range.
     let e = import(
         r#"{"type": "Polygon", "coordinates": [[[-25.0, -157.0], [-25.1, -157.0], [-25.1, -157.1], [-25.0, -157.0]]]}"#,
         &spec(100.0),
     )
-    .unwrap_err();
+    .unwrap_err().to_string();
     assert!(e.contains("not longitude/latitude"), "{e}");
     assert!(
         lake_import::outline_from_geojson("{")
             .unwrap_err()
+            .to_string()
             .starts_with("not GeoJSON")
     );
 }
@@ -209,7 +215,7 @@ fn what_cannot_make_a_lake_is_refused_by_name() {
 #[test]
 fn a_grid_too_large_for_the_boat_names_a_cell_size_that_fits() {
     let outline = polygon(&[ring(-25.3, -57.1, 5000.0)]);
-    let e = import(&outline, &spec(50.0)).unwrap_err();
+    let e = import(&outline, &spec(50.0)).unwrap_err().to_string();
     assert!(e.contains("more than the boat's 2304"), "{e}");
     let fits: f64 = e
         .split("a cell size of ")

@@ -85,7 +85,9 @@ impl PolicySpec {
     /// ([`PolicyName`]): a model or a fallback, and the fleet planner when
     /// the name asks for it. A yardstick on the ground truth (random,
     /// rollout, a carrying planner) is no boat's policy.
-    pub fn from_name(name: &PolicyName) -> Result<(PolicySpec, Option<PlannerConfig>), String> {
+    pub fn from_name(
+        name: &PolicyName,
+    ) -> Result<(PolicySpec, Option<PlannerConfig>), crate::error::ArgError> {
         match name {
             PolicyName::LawnMower => Ok((PolicySpec::Baseline(FallbackKind::LawnMower), None)),
             PolicyName::Greedy => Ok((PolicySpec::Baseline(FallbackKind::Greedy), None)),
@@ -94,8 +96,10 @@ impl PolicySpec {
                 carry: false,
             } => Ok((PolicySpec::Baseline(FallbackKind::Greedy), Some(*config))),
             PolicyName::Model { path, planner } => Ok((PolicySpec::Model(path.clone()), *planner)),
-            other => Err(format!(
-                "{other:?} is not a policy a boat runs: a mission takes lawnmower, greedy, planner[:…], a FILE.onnx or FILE.onnx+planner[:…]"
+            other => Err(crate::error::ArgError::new(
+                "--policy",
+                format!("{other:?}"),
+                "a policy a boat runs: lawnmower, greedy, planner[:…], a FILE.onnx or FILE.onnx+planner[:…]",
             )),
         }
     }

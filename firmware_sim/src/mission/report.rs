@@ -309,8 +309,12 @@ impl MissionReport {
         dir: &std::path::Path,
         map_name: &str,
         map: &onboard::no_heap::world::Map,
-    ) -> Result<Vec<std::path::PathBuf>, String> {
-        let json = serde_json::to_string_pretty(self).map_err(|e| e.to_string())?;
+    ) -> Result<Vec<std::path::PathBuf>, shore::ShoreError> {
+        let json =
+            serde_json::to_string_pretty(self).map_err(|source| shore::ShoreError::Json {
+                what: "mission.json",
+                source,
+            })?;
         let caption = shore::plot::Caption {
             map: map_name.to_string(),
             policy: self.policy.clone(),

@@ -23,17 +23,26 @@ fn ort_error(e: impl std::fmt::Display) -> ModelError {
     ModelError::Runtime(e.to_string())
 }
 
-/// Where the ONNX Runtime library is, or a sentence saying how to point at it.
-pub fn dylib_path() -> Result<PathBuf, String> {
-    let Some(path) = std::env::var_os(DYLIB_ENV).filter(|p| !p.is_empty()) else {
-        return Err(format!(
-            "{DYLIB_ENV} is not set: point it at libonnxruntime.so.* of the onnxruntime \
-             wheel (site-packages/onnxruntime/capi/)"
-        ));
-    };
+/// Why the ONNX Runtime library cannot be found.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DylibError {
+    #[error(
+        "{DYLIB_ENV} is not set: point it at libonnxruntime.so.* of the onnxruntime \
+         wheel (site-packages/onnxruntime/capi/)"
+    )]
+    NotSet,
+    #[error("{DYLIB_ENV}={}: expected the path of a file", .0.display())]
+    NotAFile(PathBuf),
+}
+
+/// Where the ONNX Runtime library is, or why it is not.
+pub fn dylib_path() -> Result<PathBuf, DylibError> {
+    let path = std::env::var_os(DYLIB_ENV)
+        .filter(|p| !p.is_empty())
+        .ok_or(DylibError::NotSet)?;
     let path = PathBuf::from(path);
     if !path.is_file() {
-        return Err(format!("{DYLIB_ENV}={} is not a file", path.display()));
+        return Err(DylibError::NotAFile(path));
     }
     Ok(path)
 }
@@ -60,7 +69,7 @@ impl OrtPolicy {
     /// Opens `path` (already checked against the contract as `info`) in
     /// ONNX Runtime with one intra-op and one inter-op thread.
     pub fn load(path: &Path, info: &ModelInfo) -> Result<OrtPolicy, ModelError> {
-        let lib = dylib_path().map_err(ModelError::Runtime)?;
+        let lib = dylib_path().map_err(ort_error)?;
         let environment = ort::init_from(&lib)
             .map_err(|e| ModelError::Runtime(format!("cannot load the library: {e}")))?
             .with_name("onboard")
