@@ -9,8 +9,8 @@
 //! Layers, bottom up: [`capacity`] and [`ports`]; the lake [`world`]; the
 //! [`baseline`] policies, the [`policy`] interface and the fleet
 //! [`planner`]; the [`pilot`] (one decision) and the [`fleet`] view; the [`agent`] over them all. The
-//! [`radio`] drivers implement [`ports::Radio`] and know nothing of the
-//! agent.
+//! [`radio`] drivers implement [`ports::Radio`] and the [`water`] probes'
+//! driver [`ports::WaterSensor`]; they know nothing of the agent.
 
 pub mod agent;
 pub mod baseline;
@@ -21,4 +21,5 @@ pub mod planner;
 pub mod policy;
 pub mod ports;
 pub mod radio;
+pub mod water;
 pub mod world;

@@ -1,6 +1,7 @@
 //! The ports between the agent and the boat's hardware: the [`Radio`] that
 //! carries frames, the [`Vessel`] that knows where the boat is and takes
-//! its helm, and the [`Clock`] the boat's loop runs on, in the shape of
+//! its helm, the [`Clock`] the boat's loop runs on and the
+//! [`WaterSensor`] that measures the water, in the shape of
 //! embedded-hal 1.0 (an [`ErrorType`] per driver, an error that says its
 //! [`ErrorKind`]). [`memory`] holds the one in-memory radio and vessel.
 //!
@@ -152,4 +153,29 @@ pub trait Clock: ErrorType {
     /// Whether `budget_ms` of real time has passed since `since_ms`: the
     /// planner's wall-clock cap. A simulated clock never runs out.
     fn out_of_time(&self, since_ms: u64, budget_ms: u64) -> bool;
+}
+
+/// The water-quality probes, as the boat sees them: one call, one reading
+/// of every parameter. It cannot fail as a whole: a probe that is not
+/// fitted, broken or out of range says so in its own
+/// [`Quality`](crate::no_heap::water::Quality) flag, and the others are
+/// read as usual. A read may block for the probes' processing delays
+/// (about a second for the EZO circuits): the boat reads on a thread of
+/// its own, the simulator on its lock-step clock.
+pub trait WaterSensor {
+    fn read(&mut self) -> crate::no_heap::water::Reading;
+
+    /// Puts the probes into low power until the next [`read`](Self::read);
+    /// nothing where they have no such mode.
+    fn sleep(&mut self) {}
+}
+
+impl<T: WaterSensor + ?Sized> WaterSensor for &mut T {
+    fn read(&mut self) -> crate::no_heap::water::Reading {
+        T::read(self)
+    }
+
+    fn sleep(&mut self) {
+        T::sleep(self)
+    }
 }
