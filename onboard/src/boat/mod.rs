@@ -13,6 +13,7 @@
 //! | [`epoch`] | `std` | the boot epoch, durable across reboots and power cuts |
 //! | [`golden`] | `std` | golden-vector files (the reference outputs of a model) |
 //! | [`event_log`] | `std` | the boat's event log (JSON lines), written and read back |
+//! | [`store`] | `std` | the sample store: every sample, CRC'd and synced, kept through power cuts until the shore has it |
 //! | [`model`] | `tract` | the exported network under tract |
 //! | [`ort_runtime`] | `ort` | ONNX Runtime, the reference runtime of `verify-model` |
 //! | [`autopilot`] | `mavlink` | MAVLink 2 to ArduPilot: the boat's [`Vessel`](crate::no_heap::ports::Vessel) |
@@ -46,6 +47,7 @@ pub mod model;
 pub mod ort_runtime;
 #[cfg(feature = "drive")]
 pub mod ports;
+pub mod store;
 mod toml_input;
 
 /// The agent as a boat runs it: the network under tract (or its fallback),

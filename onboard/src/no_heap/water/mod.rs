@@ -9,6 +9,7 @@
 //! value kept, for the record). Only [`Quality::Ok`] values are maps'.
 
 pub mod ezo;
+pub mod sample;
 
 /// How many parameters a reading holds.
 pub const PARAMETERS: usize = 5;
