@@ -154,7 +154,7 @@ step "fuzz: the boat's other inputs, ${ONBOARD_FUZZ_SECONDS:-15} s each"
     cargo run --quiet --locked --target-dir "$fuzz_root/fuzz-onboard" --bin seed_corpus -- \
         "$fuzz_root/fuzz-onboard/corpus"
 )
-for target in boat_toml map_folder golden autopilot agent; do
+for target in boat_toml map_folder golden autopilot agent sample_store ezo; do
     fuzz onboard/fuzz "$target" "${ONBOARD_FUZZ_SECONDS:-15}" 65536
 done
 

@@ -6,7 +6,11 @@ use std::{env, fs};
 
 use mavlink::{MavHeader, MavlinkVersion, Message};
 use onboard::boat::golden::Golden;
-use onboard::protocol::{Message as Wire, vectors};
+use onboard::boat::store::{Ack, Store};
+use onboard::no_heap::water::ezo::REPLY_LEN;
+use onboard::no_heap::water::sample::{LatLonE7, Sample, SampleKind};
+use onboard::no_heap::water::{Measurement, Parameter, Reading};
+use onboard::protocol::{Cell, Message as Wire, vectors};
 use onboard_fuzz::SEPARATOR;
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) {
@@ -106,4 +110,71 @@ fn main() {
     }
     let _ = Wire::decode(&seed[2..]);
     write(&out.join("agent"), "vectors", &seed);
+    // The sample store: samples of both kinds and an acknowledgement, as
+    // the boat writes them.
+    let path = env::temp_dir().join(format!("lakepatrol-seed-{}.store", std::process::id()));
+    let _ = fs::remove_file(&path);
+    let mut store = Store::open(&path, 1 << 20).expect("a store").store;
+    let mut reading = Reading::NONE_FITTED;
+    reading.set(
+        Parameter::Temperature,
+        Measurement::checked(Parameter::Temperature, 24.1),
+    );
+    reading.set(Parameter::Ph, Measurement::checked(Parameter::Ph, 8.9));
+    reading.set(Parameter::DissolvedOxygen, Measurement::SENSOR_ERROR);
+    for (seq, kind) in [
+        (0, SampleKind::Station),
+        (0, SampleKind::EnRoute),
+        (1, SampleKind::Station),
+    ] {
+        let sample = Sample {
+            kind,
+            boat: 1,
+            epoch: 3,
+            seq,
+            step: seq,
+            utc_ms: Some(1_798_761_600_000),
+            position: LatLonE7::new(-252_900_000, -573_100_000),
+            cell: Cell::new(4, 5),
+            reading,
+        };
+        store.append(&sample).expect("append");
+    }
+    store
+        .acknowledge(Ack {
+            epoch: 3,
+            cumulative: 1,
+            bitmap: 0,
+        })
+        .expect("ack");
+    drop(store);
+    write(
+        &out.join("sample_store"),
+        "three_and_an_ack",
+        &fs::read(&path).expect("the store"),
+    );
+    let _ = fs::remove_file(&path);
+    // The EZO bus: one good reading of all five circuits (a byte before
+    // each operation, 0: it succeeds; then each read's 32 bytes).
+    let reply = |text: &str| {
+        let mut bytes = vec![0u8, 1];
+        bytes.extend_from_slice(text.as_bytes());
+        bytes.resize(2 + REPLY_LEN - 1, 0);
+        bytes
+    };
+    let mut seed = Vec::new();
+    for text in [
+        "25.104",
+        "",
+        "9.560",
+        "",
+        "8.42",
+        "209.4",
+        "",
+        "1413,707,0.71,1.000",
+    ] {
+        seed.push(0); // the write
+        seed.extend(reply(text));
+    }
+    write(&out.join("ezo"), "five_circuits", &seed);
 }
