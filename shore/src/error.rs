@@ -34,6 +34,12 @@ pub enum ShoreError {
         path: PathBuf,
         source: std::io::Error,
     },
+    /// The sample database failed.
+    #[error("{}: {source}", path.display())]
+    Db {
+        path: PathBuf,
+        source: rusqlite::Error,
+    },
     /// A map folder refused (on reading it, or on reading back one the
     /// import wrote).
     #[error(transparent)]

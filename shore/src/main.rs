@@ -7,13 +7,13 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
-use shore::{ShoreError, lake_import, maps, review};
+use shore::{ShoreError, exports, lake_import, maps, review, samples};
 
 #[derive(Parser)]
 #[command(
     name = "shore",
     version,
-    about = "lakepatrol on the shore: import a lake, review a mission from its boats' logs",
+    about = "lakepatrol on the shore: import a lake, review a mission from its boats' logs, keep and export the fleet's water samples",
     after_help = "Exit codes: 0 success; 2 invalid input (bad flags or files), said in one line on stderr. Every input and its errors: docs/inputs.md."
 )]
 struct Cli {
@@ -30,6 +30,44 @@ enum Command {
     /// the summary, and with --out review.json, the idleness and visit
     /// maps and index.html, as `firmware_sim mission --out` draws them.
     Review(ReviewArgs),
+    /// The fleet's water samples: the shore's database, a boat's store
+    /// file synced into it at the dock, the tables a lake authority opens.
+    #[command(subcommand)]
+    Samples(SamplesCommand),
+}
+
+#[derive(Subcommand)]
+enum SamplesCommand {
+    /// The dock sync: each boat's sample store file
+    /// into the database; a sample already there is not stored twice.
+    /// With --out, samples.csv and samples.geojson are written afresh.
+    Import(SamplesImportArgs),
+    /// samples.csv (ISO 8601 UTC times, units in the column names) and
+    /// samples.geojson (RFC 7946 points; QGIS opens it) from the database.
+    Export(SamplesExportArgs),
+}
+
+#[derive(Args)]
+struct SamplesImportArgs {
+    /// The shore's sample database (SQLite; created if missing).
+    #[arg(long, default_value = "samples.db")]
+    db: PathBuf,
+    /// Folder for samples.csv and samples.geojson after the import.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// The boats' store files.
+    #[arg(required = true)]
+    stores: Vec<PathBuf>,
+}
+
+#[derive(Args)]
+struct SamplesExportArgs {
+    /// The shore's sample database (SQLite).
+    #[arg(long, default_value = "samples.db")]
+    db: PathBuf,
+    /// Folder for samples.csv and samples.geojson.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Subcommand)]
@@ -137,6 +175,53 @@ fn run_review(args: ReviewArgs) -> Result<(), ShoreError> {
     Ok(())
 }
 
+fn run_samples_import(args: SamplesImportArgs) -> Result<(), ShoreError> {
+    let mut db = samples::SqliteDb::open(&args.db)?;
+    for store in &args.stores {
+        let i = samples::import_store(&mut db, store)?;
+        println!(
+            "{}: {} samples, {} new, {} already in {}",
+            store.display(),
+            i.samples,
+            i.new,
+            i.samples - i.new,
+            args.db.display()
+        );
+        if i.torn_bytes > 0 {
+            eprintln!(
+                "{}: {} bytes after the last whole record (a power cut mid-write) were not read",
+                store.display(),
+                i.torn_bytes
+            );
+        }
+        if i.unreadable > 0 {
+            eprintln!(
+                "{}: {} records of a layout this shore does not read were skipped (update the shore)",
+                store.display(),
+                i.unreadable
+            );
+        }
+    }
+    if let Some(out) = &args.out {
+        say_written(&exports::write(out, &samples::SampleDb::all(&db)?)?);
+    }
+    Ok(())
+}
+
+fn run_samples_export(args: SamplesExportArgs) -> Result<(), ShoreError> {
+    if !args.db.is_file() {
+        return Err(ShoreError::Arg {
+            key: "--db",
+            what: format!("{}: no such database", args.db.display()),
+        });
+    }
+    let db = samples::SqliteDb::open(&args.db)?;
+    let all = samples::SampleDb::all(&db)?;
+    println!("{} samples from {}", all.len(), args.db.display());
+    say_written(&exports::write(&args.out, &all)?);
+    Ok(())
+}
+
 /// Says each file written, on stderr.
 fn say_written(paths: &[PathBuf]) {
     for p in paths {
@@ -152,6 +237,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Map(MapCommand::Import(args)) => run_import(args),
         Command::Review(args) => run_review(args),
+        Command::Samples(SamplesCommand::Import(args)) => run_samples_import(args),
+        Command::Samples(SamplesCommand::Export(args)) => run_samples_export(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

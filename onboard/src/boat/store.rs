@@ -1,4 +1,4 @@
-//! The boat's sample store (`store_file` of `boat.toml`): every sample the
+//! The boat's sample store: every sample the
 //! boat takes, kept through power cuts until the shore has it.
 //!
 //! An append-only file of records. Each record is its body's length (u16,
@@ -105,13 +105,13 @@ pub enum Record {
 /// Why the store could not do what it was asked.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
-    #[error("store_file {}: {source}", path.display())]
+    #[error("sample store {}: {source}", path.display())]
     Io {
         path: PathBuf,
         source: std::io::Error,
     },
     /// The file reached its bound (see the module's documentation).
-    #[error("store_file {}: full ({bytes} of {limit} bytes): a {what} was not stored", path.display())]
+    #[error("sample store {}: full ({bytes} of {limit} bytes): a {what} was not stored", path.display())]
     Full {
         path: PathBuf,
         bytes: u64,
