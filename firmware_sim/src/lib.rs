@@ -22,6 +22,7 @@ pub mod compare;
 pub mod env;
 pub mod error;
 pub mod eval;
+pub mod ezo_sim;
 #[cfg(feature = "missions")]
 pub mod lockstep;
 #[cfg(feature = "missions")]
@@ -32,3 +33,4 @@ pub mod policy;
 pub mod rollout;
 #[cfg(feature = "missions")]
 pub mod sweep;
+pub mod water;

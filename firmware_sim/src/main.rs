@@ -21,7 +21,9 @@ use firmware_sim::mission::{self, MissionReport, MissionSpec, PolicySpec};
 use firmware_sim::policy::PolicyName;
 use firmware_sim::rollout::Views;
 use firmware_sim::sweep::{self, LossKind};
+use firmware_sim::water::{self, Truth, WaterSpec};
 use firmware_sim::{batteries, bench, eval};
+use onboard::no_heap::water::Parameter;
 use onboard::no_heap::world::Map;
 
 #[derive(Parser)]
@@ -57,6 +59,38 @@ enum Command {
     /// The same missions with batteries and without, seed for seed: the
     /// reward the batteries cost on each channel (a Markdown row each).
     Batteries(BatteriesArgs),
+    /// The lake's ground-truth water of a seed (background and drifting
+    /// algae blooms): pictures of each parameter at the mission's start,
+    /// middle and end, and the blooms' list.
+    Water(WaterArgs),
+}
+
+#[derive(Args)]
+struct WaterArgs {
+    /// A map folder, or the name of one under maps/.
+    #[arg(long, default_value = "ypacarai_14x10")]
+    map: String,
+    /// The water's seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Blooms over the mission.
+    #[arg(long, default_value_t = 2)]
+    blooms: usize,
+    /// Where the wind drives the blooms, degrees clockwise from north.
+    #[arg(long, default_value_t = 45.0)]
+    wind_deg: f64,
+    /// How fast the blooms drift, m/s.
+    #[arg(long, default_value_t = 0.1)]
+    drift_m_per_s: f64,
+    /// The mission's length, hours.
+    #[arg(long, default_value_t = 7.5)]
+    hours: f64,
+    /// Parameters to draw (temp, ph, do, orp, ec), comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [String::from("do"), String::from("ph")])]
+    parameters: Vec<String>,
+    /// Folder for truth_PARAM_K.svg (K = 0 start, 1 middle, 2 end).
+    #[arg(long)]
+    out: PathBuf,
 }
 
 /// How a mission's boats run.
@@ -593,6 +627,55 @@ fn run_batteries(args: BatteriesArgs) -> Result<(), SimError> {
     Ok(())
 }
 
+fn run_water(args: WaterArgs) -> Result<(), SimError> {
+    let file = shore::maps::load(&args.map).map_err(shore::ShoreError::from)?;
+    if !(args.hours.is_finite() && args.hours > 0.0) {
+        let expected = "a positive number of hours";
+        return Err(ArgError::new("--hours", args.hours.to_string(), expected).into());
+    }
+    if !(args.drift_m_per_s.is_finite() && args.drift_m_per_s >= 0.0 && args.wind_deg.is_finite()) {
+        let value = format!("{} m/s to {}°", args.drift_m_per_s, args.wind_deg);
+        return Err(ArgError::new("--drift-m-per-s", value, "a speed ≥ 0 and a direction").into());
+    }
+    let parameters = args
+        .parameters
+        .iter()
+        .map(|name| {
+            Parameter::from_name(name).ok_or_else(|| {
+                ArgError::new("--parameters", name.as_str(), "temp, ph, do, orp or ec")
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let spec = WaterSpec {
+        seed: args.seed,
+        blooms: args.blooms,
+        wind_deg: args.wind_deg,
+        drift_m_per_s: args.drift_m_per_s,
+        mission_s: args.hours * 3600.0,
+    };
+    let map = &file.map;
+    let cell = f64::from(map.cell_size_m());
+    let truth = Truth::new(map.cols() as f64 * cell, map.rows() as f64 * cell, spec);
+    for (i, b) in truth.blooms().iter().enumerate() {
+        println!(
+            "bloom {i}: from {:.1} h to {:.1} h, radius {:.0} m, starting at cell ({:.1}, {:.1})",
+            b.start_s / 3600.0,
+            b.end_s / 3600.0,
+            b.radius_m,
+            b.y_m / cell,
+            b.x_m / cell
+        );
+    }
+    say_written(&water::write_pictures(
+        &args.out,
+        map,
+        &file.name,
+        &truth,
+        &parameters,
+    )?);
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli: Cli = match onboard::boat::command_line::parse("firmware_sim") {
         Ok(cli) => cli,
@@ -606,6 +689,7 @@ fn main() -> ExitCode {
         Command::Mission(args) => run_mission(args),
         Command::Sweep(args) => run_sweep(args),
         Command::Batteries(args) => run_batteries(args),
+        Command::Water(args) => run_water(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -201,9 +201,23 @@ fn draw(
         LAND.filled(),
     ))?;
     root.draw(&Text::new("land", (sx + 28, y), font(12)))?;
-    // The distance bar: one cell, and the cells of about a fifth of the map.
+    distance_bar(&root, map, px, TITLE_PX + h + 12)?;
+    root.present()?;
+    Ok(())
+}
+
+type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+
+/// The distance bar at height `by`: about a fifth of the map, in cells and
+/// metres.
+fn distance_bar(
+    root: &Area<'_>,
+    map: &Map,
+    px: i32,
+    by: i32,
+) -> Result<(), Box<dyn std::error::Error>> {
     let cells = (map.cols() / 5).max(1) as i32;
-    let (bx, by) = (8, TITLE_PX + h + 12);
+    let bx = 8;
     root.draw(&PathElement::new(
         vec![(bx, by), (bx + cells * px, by)],
         BLACK.stroke_width(3),
@@ -225,6 +239,138 @@ fn draw(
         (bx + cells * px + 10, by - 7),
         font(12),
     ))?;
+    Ok(())
+}
+
+/// A colour of the perceptually ordered scale from dark purple (0) through
+/// teal to yellow (1), after matplotlib's viridis (five stops, linear
+/// between).
+pub fn viridis(x: f64) -> RGBColor {
+    const STOPS: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let x = if x.is_finite() {
+        x.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let f = x * (STOPS.len() - 1) as f64;
+    let i = (f.floor() as usize).min(STOPS.len() - 2);
+    let t = f - i as f64;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    let mix = |u: f64, v: f64| (u + (v - u) * t).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// What a field picture shows: a value per cell (row-major; NaN where
+/// there is none), its colour scale's range and unit, and points to mark
+/// (row, col in cells, fractional: where samples were taken).
+#[derive(Debug, Clone)]
+pub struct Field<'a> {
+    pub title: &'a str,
+    pub subtitle: &'a str,
+    /// The scale's label, unit included (e.g. "dissolved oxygen, mg/L").
+    pub unit: &'a str,
+    pub values: &'a [f64],
+    pub range: (f64, f64),
+    pub points: &'a [(f64, f64)],
+    /// What the points are, for the legend (e.g. "sample").
+    pub points_label: &'a str,
+}
+
+/// Draws `field` over `map` as an SVG at `path`: land brown, water by the
+/// colour scale, the points as small black rings, a title, the scale with
+/// its unit and three ticks, a legend and the distance bar.
+pub fn write_field(path: &Path, map: &Map, field: &Field<'_>) -> Result<(), ShoreError> {
+    draw_field(path, map, field).map_err(|e| ShoreError::Picture {
+        path: path.to_path_buf(),
+        what: e.to_string(),
+    })
+}
+
+fn draw_field(path: &Path, map: &Map, field: &Field<'_>) -> Result<(), Box<dyn std::error::Error>> {
+    let px = cell_px(map);
+    let (w, h) = (map.cols() as i32 * px, map.rows() as i32 * px);
+    let size = ((w + PANEL_PX) as u32, (h + TITLE_PX + FOOT_PX) as u32);
+    let root = SVGBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE)?;
+    root.draw(&Text::new(field.title.to_string(), (8, 6), font(18)))?;
+    root.draw(&Text::new(
+        format!("{} · cell {} m", field.subtitle, map.cell_size_m()),
+        (8, 30),
+        font(13),
+    ))?;
+    let (lo, hi) = field.range;
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    for i in 0..map.len() {
+        let c = map.cell(i);
+        let (x, y) = (i32::from(c.col) * px, TITLE_PX + i32::from(c.row) * px);
+        let v = field.values.get(i).copied().unwrap_or(f64::NAN);
+        let colour = if !map.is_water_index(i) {
+            LAND
+        } else if v.is_finite() {
+            viridis((v - lo) / span)
+        } else {
+            RGBColor(230, 230, 230)
+        };
+        root.draw(&Rectangle::new([(x, y), (x + px, y + px)], colour.filled()))?;
+    }
+    let ring = (px / 8).max(2);
+    for &(r, c) in field.points {
+        let centre = (
+            (c * f64::from(px)) as i32,
+            TITLE_PX + (r * f64::from(px)) as i32,
+        );
+        root.draw(&Circle::new(centre, ring, BLACK.stroke_width(1)))?;
+    }
+    // The scale: top is the range's high end.
+    let (sx, sy, sh) = (w + 16, TITLE_PX + 22, 160);
+    root.draw(&Text::new(
+        field.unit.to_string(),
+        (w + 12, TITLE_PX + 2),
+        font(12),
+    ))?;
+    for k in 0..sh {
+        let x = 1.0 - f64::from(k) / f64::from(sh - 1);
+        root.draw(&Rectangle::new(
+            [(sx, sy + k), (sx + 18, sy + k + 1)],
+            viridis(x).filled(),
+        ))?;
+    }
+    root.draw(&Rectangle::new(
+        [(sx, sy), (sx + 18, sy + sh)],
+        BLACK.stroke_width(1),
+    ))?;
+    for frac in [0.0, 0.5, 1.0] {
+        let y = sy + (frac * f64::from(sh - 1)) as i32;
+        let value = hi - frac * (hi - lo);
+        root.draw(&PathElement::new(vec![(sx + 18, y), (sx + 23, y)], BLACK))?;
+        root.draw(&Text::new(
+            format!("{value:.2}"),
+            (sx + 27, y - 6),
+            font(12),
+        ))?;
+    }
+    let mut y = sy + sh + 18;
+    if !field.points.is_empty() {
+        root.draw(&Circle::new((sx + 11, y + 6), 4, BLACK.stroke_width(1)))?;
+        root.draw(&Text::new(
+            format!("{} ({})", field.points_label, field.points.len()),
+            (sx + 28, y),
+            font(12),
+        ))?;
+        y += 18;
+    }
+    root.draw(&Rectangle::new(
+        [(sx + 4, y), (sx + 18, y + 12)],
+        LAND.filled(),
+    ))?;
+    root.draw(&Text::new("land", (sx + 28, y), font(12)))?;
+    distance_bar(&root, map, px, TITLE_PX + h + 12)?;
     root.present()?;
     Ok(())
 }

@@ -59,6 +59,17 @@ impl Parameter {
         }
     }
 
+    /// What a person calls it, for titles and legends.
+    pub const fn label(self) -> &'static str {
+        match self {
+            Parameter::Temperature => "water temperature",
+            Parameter::Ph => "pH",
+            Parameter::DissolvedOxygen => "dissolved oxygen",
+            Parameter::Orp => "oxidation-reduction potential",
+            Parameter::Conductivity => "conductivity",
+        }
+    }
+
     /// The parameter a [`name`](Parameter::name) names.
     pub fn from_name(name: &str) -> Option<Parameter> {
         Parameter::ALL.into_iter().find(|p| p.name() == name)
