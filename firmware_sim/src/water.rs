@@ -270,7 +270,7 @@ pub fn write_pictures(
                 truth.spec().wind_deg,
                 truth.spec().drift_m_per_s
             );
-            let unit = format!("{}, {}", p.label(), p.unit());
+            let unit = shore::plot::parameter_axis(p);
             let path = dir.join(format!("truth_{}_{k}.svg", p.name()));
             shore::plot::write_field(
                 &path,

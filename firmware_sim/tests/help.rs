@@ -116,7 +116,7 @@ fn every_subcommand_of_onboard_and_shore_has_a_true_help() {
         }
     }
     if let Some(shore) = common::sibling_binary("shore") {
-        assert_eq!(check_tree(&shore, &mut Vec::new()), 7);
+        assert_eq!(check_tree(&shore, &mut Vec::new()), 8);
     }
 }
 

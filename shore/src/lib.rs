@@ -15,9 +15,11 @@
 
 pub mod error;
 pub use error::ShoreError;
+pub mod estimate;
 pub mod exports;
 pub mod lake_import;
 pub mod maps;
 pub mod plot;
 pub mod review;
 pub mod samples;
+pub mod survey;

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
-use shore::{ShoreError, exports, lake_import, maps, review, samples};
+use shore::{ShoreError, exports, lake_import, maps, review, samples, survey};
 
 #[derive(Parser)]
 #[command(
@@ -45,6 +45,24 @@ enum SamplesCommand {
     /// samples.csv (ISO 8601 UTC times, units in the column names) and
     /// samples.geojson (RFC 7946 points; QGIS opens it) from the database.
     Export(SamplesExportArgs),
+    /// Each parameter's map from the samples: a Gaussian-process estimate
+    /// over the water cells, as map_P.svg (samples marked), map_P_sd.svg
+    /// (its uncertainty) and map_P.geojson (the cells as polygons, for
+    /// QGIS; needs the map's [geo] frame).
+    Map(SamplesMapArgs),
+}
+
+#[derive(Args)]
+struct SamplesMapArgs {
+    /// The shore's sample database (SQLite).
+    #[arg(long, default_value = "samples.db")]
+    db: PathBuf,
+    /// The boats' map: a map folder, or the name of one under maps/.
+    #[arg(long, default_value = "ypacarai_14x10")]
+    map: String,
+    /// Folder for the pictures and grids.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -222,6 +240,33 @@ fn run_samples_export(args: SamplesExportArgs) -> Result<(), ShoreError> {
     Ok(())
 }
 
+fn run_samples_map(args: SamplesMapArgs) -> Result<(), ShoreError> {
+    if !args.db.is_file() {
+        return Err(ShoreError::Arg {
+            key: "--db",
+            what: format!("{}: no such database", args.db.display()),
+        });
+    }
+    let file = maps::load(&args.map)?;
+    let db = samples::SqliteDb::open(&args.db)?;
+    let all = samples::SampleDb::all(&db)?;
+    let written = survey::write_all(&args.out, &file.map, &file.name, file.geo.as_ref(), &all)?;
+    println!(
+        "{} samples from {}: {} files",
+        all.len(),
+        args.db.display(),
+        written.len()
+    );
+    if file.geo.is_none() {
+        eprintln!(
+            "{}: no [geo] frame: no GeoJSON grid, samples placed at their cells' centres",
+            file.name
+        );
+    }
+    say_written(&written);
+    Ok(())
+}
+
 /// Says each file written, on stderr.
 fn say_written(paths: &[PathBuf]) {
     for p in paths {
@@ -239,6 +284,7 @@ fn main() -> ExitCode {
         Command::Review(args) => run_review(args),
         Command::Samples(SamplesCommand::Import(args)) => run_samples_import(args),
         Command::Samples(SamplesCommand::Export(args)) => run_samples_export(args),
+        Command::Samples(SamplesCommand::Map(args)) => run_samples_map(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

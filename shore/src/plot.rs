@@ -266,6 +266,16 @@ pub fn viridis(x: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
+/// A parameter's scale label: its name and unit ("dissolved oxygen,
+/// mg/L"; pH, whose unit is its name, once).
+pub fn parameter_axis(p: onboard::no_heap::water::Parameter) -> String {
+    if p.unit() == p.label() {
+        p.label().to_string()
+    } else {
+        format!("{}, {}", p.label(), p.unit())
+    }
+}
+
 /// What a field picture shows: a value per cell (row-major; NaN where
 /// there is none), its colour scale's range and unit, and points to mark
 /// (row, col in cells, fractional: where samples were taken).
@@ -345,12 +355,14 @@ fn draw_field(path: &Path, map: &Map, field: &Field<'_>) -> Result<(), Box<dyn s
         [(sx, sy), (sx + 18, sy + sh)],
         BLACK.stroke_width(1),
     ))?;
+    // Three significant digits of the scale's span.
+    let decimals = (2.0 - span.log10().floor()).clamp(0.0, 8.0) as usize;
     for frac in [0.0, 0.5, 1.0] {
         let y = sy + (frac * f64::from(sh - 1)) as i32;
         let value = hi - frac * (hi - lo);
         root.draw(&PathElement::new(vec![(sx + 18, y), (sx + 23, y)], BLACK))?;
         root.draw(&Text::new(
-            format!("{value:.2}"),
+            format!("{value:.decimals$}"),
             (sx + 27, y - 6),
             font(12),
         ))?;

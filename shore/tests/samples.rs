@@ -254,3 +254,90 @@ fn the_shore_command_syncs_and_exports() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing.store"));
 }
+
+#[test]
+fn a_map_from_the_samples_is_two_pictures_and_a_grid_qgis_reads() {
+    // A survey of the trefoil lake (it has a [geo] frame): pH following a
+    // smooth east-west gradient, sampled at every other water cell.
+    let file = shore::maps::load("trefoil_lake").unwrap();
+    let frame = file.geo.expect("trefoil_lake has a [geo] frame");
+    let map = &file.map;
+    let mut samples = Vec::new();
+    for i in (0..map.len()).filter(|&i| map.is_water_index(i)).step_by(2) {
+        let c = map.cell(i);
+        let (lat, lon) = frame.to_lat_lon(onboard::no_heap::world::geo::GridPoint {
+            row: f64::from(c.row) + 0.5,
+            col: f64::from(c.col) + 0.5,
+        });
+        let mut s = sample(SampleKind::Station, samples.len() as u32);
+        s.cell = c;
+        s.position = LatLonE7::new((lat * 1e7).round() as i32, (lon * 1e7).round() as i32);
+        s.reading.set(
+            Parameter::Ph,
+            Measurement::checked(Parameter::Ph, 7.0 + 0.1 * f32::from(c.col)),
+        );
+        samples.push(s);
+    }
+    let d = dir("map");
+    let mut db = SqliteDb::open(&d.join("samples.db")).unwrap();
+    db.insert(&samples, Source::Radio).unwrap();
+    drop(db);
+    let out = Command::new(env!("CARGO_BIN_EXE_shore"))
+        .args(["samples", "map", "--map", "trefoil_lake", "--out", "maps"])
+        .current_dir(&d)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // pH and temperature have good values; DO, ORP none; EC is out of range.
+    for f in [
+        "map_ph.svg",
+        "map_ph_sd.svg",
+        "map_ph.geojson",
+        "map_temp.svg",
+    ] {
+        assert!(d.join("maps").join(f).is_file(), "{f}");
+    }
+    assert!(!d.join("maps/map_do.svg").exists() && !d.join("maps/map_ec.svg").exists());
+    let svg = std::fs::read_to_string(d.join("maps/map_ph.svg")).unwrap();
+    assert!(
+        svg.contains("pH: the estimate from the samples")
+            && svg.contains("Gaussian process: length scale")
+    );
+    let text = std::fs::read_to_string(d.join("maps/map_ph.geojson")).unwrap();
+    let geojson::GeoJson::FeatureCollection(fc) = text.parse().unwrap() else {
+        panic!("not a FeatureCollection")
+    };
+    let water = (0..map.len()).filter(|&i| map.is_water_index(i)).count();
+    assert_eq!(fc.features.len(), water);
+    let mut in_cells = 0;
+    for f in &fc.features {
+        let Some(geojson::GeometryValue::Polygon { coordinates }) =
+            f.geometry.as_ref().map(|g| &g.value)
+        else {
+            panic!("not a Polygon")
+        };
+        let ring: Vec<&[f64]> = coordinates[0].iter().map(|p| p.as_slice()).collect();
+        assert_eq!(ring.len(), 5);
+        assert_eq!(ring[0], ring[4], "closed");
+        // RFC 7946: exterior rings counter-clockwise (positive area, lon = x).
+        let area: f64 = ring
+            .windows(2)
+            .map(|w| w[0][0] * w[1][1] - w[1][0] * w[0][1])
+            .sum();
+        assert!(area > 0.0, "clockwise ring {ring:?}");
+        let props = f.properties.as_ref().unwrap();
+        let col = props["col"].as_f64().unwrap();
+        let estimate = props["ph_estimate"].as_f64().unwrap();
+        // The gradient comes back within a tenth of a pH unit.
+        assert!(
+            (estimate - (7.0 + 0.1 * col)).abs() < 0.1,
+            "col {col}: {estimate}"
+        );
+        in_cells += props["samples"].as_u64().unwrap();
+    }
+    assert_eq!(in_cells as usize, samples.len());
+}
