@@ -63,6 +63,39 @@ enum Command {
     /// algae blooms): pictures of each parameter at the mission's start,
     /// middle and end, and the blooms' list.
     Water(WaterArgs),
+    /// How well each policy maps the water: every boat samples each cell
+    /// it arrives in, the Gaussian-process and inverse-distance estimates
+    /// are scored against the truth (RMSE, R²), paired over the episodes.
+    Survey(SurveyArgs),
+}
+
+#[derive(Args)]
+struct SurveyArgs {
+    #[command(flatten)]
+    world: WorldArgs,
+    /// The policies, comma-separated (the first is the one the others are
+    /// paired with).
+    #[arg(long, value_delimiter = ',', default_value = "lawnmower,greedy")]
+    policies: Vec<PolicyName>,
+    /// The parameter mapped (temp, ph, do, orp, ec).
+    #[arg(long, default_value = "do")]
+    parameter: String,
+    /// Episodes 0..EPISODES of --seed, the same (deploy, failures, water)
+    /// for every policy.
+    #[arg(long, default_value_t = 300)]
+    episodes: u64,
+    /// The episodes' seed.
+    #[arg(long, default_value_t = 11)]
+    seed: u64,
+    /// Seconds a step lasts (the water changes with them).
+    #[arg(long, default_value_t = 900.0)]
+    step_s: f64,
+    /// Threads (the results do not depend on it).
+    #[arg(long, default_value_t = 2)]
+    jobs: usize,
+    /// Print the JSON report (every episode's scores) instead of the tables.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -676,6 +709,47 @@ fn run_water(args: WaterArgs) -> Result<(), SimError> {
     Ok(())
 }
 
+fn run_survey(args: SurveyArgs) -> Result<(), SimError> {
+    let (map, name, cfg) = world(&args.world)?;
+    let parameter = Parameter::from_name(&args.parameter).ok_or_else(|| {
+        ArgError::new(
+            "--parameter",
+            args.parameter.as_str(),
+            "temp, ph, do, orp or ec",
+        )
+    })?;
+    if !(args.step_s.is_finite() && args.step_s > 0.0) {
+        return Err(ArgError::new(
+            "--step-s",
+            args.step_s.to_string(),
+            "a positive number of seconds",
+        )
+        .into());
+    }
+    if args.episodes < 2 {
+        return Err(ArgError::new(
+            "--episodes",
+            args.episodes.to_string(),
+            "at least 2 (an interval needs two)",
+        )
+        .into());
+    }
+    let spec = firmware_sim::survey::SurveySpec {
+        parameter,
+        episodes: args.episodes,
+        seed: args.seed,
+        step_s: args.step_s,
+        jobs: args.jobs,
+    };
+    let report = firmware_sim::survey::compare(&map, &name, &cfg, &args.policies, &spec)?;
+    if args.json {
+        println!("{}", json(&report)?);
+    } else {
+        print!("{}", report.markdown());
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli: Cli = match onboard::boat::command_line::parse("firmware_sim") {
         Ok(cli) => cli,
@@ -690,6 +764,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => run_sweep(args),
         Command::Batteries(args) => run_batteries(args),
         Command::Water(args) => run_water(args),
+        Command::Survey(args) => run_survey(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
