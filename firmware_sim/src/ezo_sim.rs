@@ -285,3 +285,44 @@ pub fn all_circuits() -> Vec<Circuit> {
 
 /// Bytes of a reply the driver reads (for tests that read the bus by hand).
 pub const READ_LEN: usize = REPLY_LEN;
+
+#[cfg(feature = "missions")]
+/// A boat's simulated probes in the simulated lake: all five circuits on
+/// a [`SimBus`] (noise seeded by `seed`), read by the boat's own EZO
+/// driver, put in the water of `truth` at the cell the returned handle
+/// holds (the runner sets it to the boat's cell before each poll) and at
+/// the mission time of the reading (`t0_ms` is the mission's start).
+pub fn boat_probes(
+    truth: Rc<crate::water::Truth>,
+    seed: u64,
+    cell_m: f64,
+    t0_ms: u64,
+) -> (
+    onboard::boat::sampling::ProbesNow<onboard::no_heap::water::ezo::Ezo<SimBus, SimDelay>>,
+    Rc<std::cell::Cell<Option<protocol::Cell>>>,
+) {
+    let bus = SimBus::new(&all_circuits(), seed);
+    let mut ezo = onboard::no_heap::water::ezo::Ezo::new(bus.clone(), bus.delay());
+    for c in all_circuits() {
+        ezo = ezo.with(c);
+    }
+    let here: Rc<std::cell::Cell<Option<protocol::Cell>>> = Rc::new(std::cell::Cell::new(None));
+    let at = Rc::clone(&here);
+    let probes =
+        onboard::boat::sampling::ProbesNow::new(ezo).before_each(Box::new(move |now_ms| {
+            let t_s = now_ms.saturating_sub(t0_ms) as f64 / 1000.0;
+            let water = match at.get() {
+                Some(c) => {
+                    let (x, y) = (
+                        (f64::from(c.col) + 0.5) * cell_m,
+                        (f64::from(c.row) + 0.5) * cell_m,
+                    );
+                    Parameter::ALL.map(|p| truth.value(p, x, y, t_s))
+                }
+                // Out of the water (no fix: the boat is nowhere the simulator knows).
+                None => [f64::NAN; PARAMETERS],
+            };
+            bus.set_water(water);
+        }));
+    (probes, here)
+}

@@ -360,6 +360,11 @@ pub fn run_processes(
     spec: &MissionSpec,
     loopback: &Loopback,
 ) -> Result<MissionReport, MissionError> {
+    if spec.samples.is_some() {
+        return Err(MissionError::Unsupported(
+            "--samples: the boat processes have no simulated probes yet; sample with --runner inprocess",
+        ));
+    }
     let env = mission_env(map.clone(), spec)?;
     let n = spec.agents;
     std::fs::create_dir_all(&loopback.workdir).map_err(io("workdir"))?;

@@ -251,6 +251,13 @@ struct MissionArgs {
     /// FROM until step TO, as B:FROM-TO (the boat holds, then resumes).
     #[arg(long, value_name = "B:FROM-TO", value_parser = boat_steps)]
     autopilot_outage: Option<(usize, u32, u32)>,
+    /// The boats sample the simulated water (every circuit, read by the
+    /// boat's own EZO driver) into their stores under --out/boats/; at the
+    /// end they are synced at the dock into --out/samples.db, with
+    /// samples.csv, samples.geojson and each parameter's map. Needs --out
+    /// and --runner inprocess.
+    #[arg(long)]
+    samples: bool,
 }
 
 #[derive(Args)]
@@ -594,6 +601,17 @@ fn run_mission(args: MissionArgs) -> Result<(), SimError> {
         let expected = "--autopilot mavlink beside it";
         return Err(ArgError::new("--autopilot-outage", "", expected).into());
     }
+    if args.samples {
+        let Some(out) = &args.out else {
+            return Err(ArgError::new(
+                "--samples",
+                "",
+                "--out beside it (where the stores and tables go)",
+            )
+            .into());
+        };
+        spec.samples = Some(out.join("boats"));
+    }
     let processes = ProcessArgs {
         workdir: args.out.as_deref().map(|d| d.join("boats")),
         restart: args.restart,
@@ -613,7 +631,11 @@ fn run_mission(args: MissionArgs) -> Result<(), SimError> {
         print!("{}", report.summary());
     }
     if let Some(dir) = &args.out {
-        say_written(&report.write_folder(dir, &map_name, &map)?);
+        let written = match &spec.samples {
+            Some(stores) => report.write_folder_with_samples(dir, &map_name, &map, stores)?,
+            None => report.write_folder(dir, &map_name, &map)?,
+        };
+        say_written(&written);
     }
     Ok(())
 }

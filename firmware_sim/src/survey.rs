@@ -14,8 +14,8 @@ use onboard::no_heap::world::Map;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64Mcg;
-use serde::Serialize;
-use shore::estimate::{Observation, gaussian_process, inverse_distance, rmse_r2};
+use serde::{Deserialize, Serialize};
+use shore::estimate::{Observation, gaussian_process, inverse_distance, per_cell, rmse_r2};
 
 use crate::compare::Interval;
 use crate::env::{Env, EnvConfig, episode_seed};
@@ -37,9 +37,10 @@ pub struct SurveySpec {
 }
 
 /// One episode of one policy.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeScore {
     pub episode: u64,
+    /// Cells sampled (the samples averaged per cell).
     pub samples: usize,
     pub gp_rmse: f64,
     pub gp_r2: f64,
@@ -48,7 +49,7 @@ pub struct EpisodeScore {
 }
 
 /// A policy's scores over the episodes.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PolicyScores {
     pub policy: String,
     pub episodes: Vec<EpisodeScore>,
@@ -61,11 +62,11 @@ impl PolicyScores {
 }
 
 /// The comparison, as `--json` prints it.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SurveyComparison {
     pub map: String,
     pub agents: usize,
-    pub parameter: &'static str,
+    pub parameter: String,
     pub episodes: u64,
     pub seed: u64,
     pub step_s: f64,
@@ -163,6 +164,8 @@ fn score_episode(
             format!("samples a map can be made from (episode {k}: {e})"),
         ))
     };
+    // As the shore maps them: averaged per cell.
+    let obs = per_cell(&obs, cell);
     let gp = gaussian_process(&obs, &points).map_err(unfit)?;
     let idw = inverse_distance(&obs, &points, 2.0).map_err(unfit)?;
     let (gp_rmse, gp_r2) = rmse_r2(&gp.mean, &target);
@@ -221,7 +224,7 @@ pub fn compare(
     Ok(SurveyComparison {
         map: map_name.to_string(),
         agents: cfg.agents,
-        parameter: spec.parameter.name(),
+        parameter: spec.parameter.name().to_string(),
         episodes: spec.episodes,
         seed: spec.seed,
         step_s: spec.step_s,
@@ -234,11 +237,11 @@ impl SurveyComparison {
     /// the GP against inverse distance paired, and every policy against
     /// the first, paired on the GP's RMSE.
     pub fn markdown(&self) -> String {
-        let unit = Parameter::from_name(self.parameter).map_or("", Parameter::unit);
+        let unit = Parameter::from_name(&self.parameter).map_or("", Parameter::unit);
         let f = |i: Interval| format!("{:.3} ± {:.3}", i.mean, i.half_width);
         let mut s = format!(
             "{} boats on {}, {}, {} episodes of seed {} ({} s a step); RMSE in {unit}, 95 % intervals\n\n\
-             | policy | samples | GP RMSE | GP R² | inverse distance RMSE | inverse distance R² | GP − inverse distance RMSE (paired) |\n\
+             | policy | cells sampled | GP RMSE | GP R² | inverse distance RMSE | inverse distance R² | GP − inverse distance RMSE (paired) |\n\
              | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
             self.agents, self.map, self.parameter, self.episodes, self.seed, self.step_s
         );

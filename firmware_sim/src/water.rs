@@ -283,6 +283,7 @@ pub fn write_pictures(
                     range: (lo, hi),
                     points: &centres,
                     points_label: "bloom centre",
+                    notes: &[],
                 },
             )?;
             written.push(path);

@@ -38,8 +38,8 @@ fn a_survey_is_paired_and_does_not_depend_on_its_threads() {
     for run in &one.runs {
         assert_eq!(run.episodes.len(), 6);
         for e in &run.episodes {
-            // Two boats, deploy and 30 steps: 62 samples, no batteries.
-            assert_eq!(e.samples, 2 * (cfg.mission_steps as usize + 1));
+            // Two boats, deploy and 30 steps: at most 62 cells sampled.
+            assert!((2..=2 * (cfg.mission_steps as usize + 1)).contains(&e.samples));
             assert!(e.gp_rmse.is_finite() && e.gp_rmse >= 0.0);
             assert!(e.gp_r2 <= 1.0 && e.idw_r2 <= 1.0);
         }
@@ -47,5 +47,8 @@ fn a_survey_is_paired_and_does_not_depend_on_its_threads() {
     // Different policies visit different cells: different maps.
     assert_ne!(one.runs[0].episodes, one.runs[2].episodes);
     let md = one.markdown();
-    assert!(md.contains("| greedy |") && md.contains("GP RMSE − greedy's (paired)"), "{md}");
+    assert!(
+        md.contains("| greedy |") && md.contains("GP RMSE − greedy's (paired)"),
+        "{md}"
+    );
 }

@@ -174,6 +174,35 @@ pub fn gaussian_process(
     })
 }
 
+/// The samples averaged per cell of a `cell_m` grid: one observation per
+/// cell at the mean position and value of its samples. A map's cost is
+/// then bounded by the lake's cells, whatever the number of readings (a
+/// boat logging en route once a second gives tens of thousands), and
+/// repeated readings of a cell count as one better one.
+pub fn per_cell(samples: &[Observation], cell_m: f64) -> Vec<Observation> {
+    let mut cells: std::collections::BTreeMap<(i64, i64), (f64, f64, f64, f64)> =
+        std::collections::BTreeMap::new();
+    for s in samples {
+        let key = (
+            (s.y_m / cell_m).floor() as i64,
+            (s.x_m / cell_m).floor() as i64,
+        );
+        let e = cells.entry(key).or_insert((0.0, 0.0, 0.0, 0.0));
+        e.0 += s.x_m;
+        e.1 += s.y_m;
+        e.2 += s.value;
+        e.3 += 1.0;
+    }
+    cells
+        .values()
+        .map(|&(x, y, v, n)| Observation {
+            x_m: x / n,
+            y_m: y / n,
+            value: v / n,
+        })
+        .collect()
+}
+
 /// Root-mean-square error and coefficient of determination of `estimate`
 /// against `truth` (the same points); R² is 1 − SSE / SST around the
 /// truth's own mean (negative: worse than that mean).

@@ -290,6 +290,8 @@ pub struct Field<'a> {
     pub points: &'a [(f64, f64)],
     /// What the points are, for the legend (e.g. "sample").
     pub points_label: &'a str,
+    /// Lines under the legend (how the field was made).
+    pub notes: &'a [String],
 }
 
 /// Draws `field` over `map` as an SVG at `path`: land brown, water by the
@@ -382,6 +384,11 @@ fn draw_field(path: &Path, map: &Map, field: &Field<'_>) -> Result<(), Box<dyn s
         LAND.filled(),
     ))?;
     root.draw(&Text::new("land", (sx + 28, y), font(12)))?;
+    y += 30;
+    for note in field.notes {
+        root.draw(&Text::new(note.clone(), (sx, y), font(12)))?;
+        y += 16;
+    }
     distance_bar(&root, map, px, TITLE_PX + h + 12)?;
     root.present()?;
     Ok(())

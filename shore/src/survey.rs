@@ -1,5 +1,6 @@
 //! The lake's map of each parameter from the fleet's samples: a
-//! Gaussian-process estimate over the water cells ([`crate::estimate`]),
+//! Gaussian-process estimate over the water cells ([`crate::estimate`],
+//! fitted to the samples averaged per cell),
 //! drawn as two pictures (the estimate with the samples marked, and its
 //! uncertainty) and written as a GeoJSON grid of the cells (RFC 7946
 //! polygons with the estimate, its standard deviation and the number of
@@ -14,7 +15,7 @@ use onboard::no_heap::world::geo::{GeoFrame, GridPoint};
 use serde_json::json;
 
 use crate::error::ShoreError;
-use crate::estimate::{Estimate, Method, Observation, gaussian_process};
+use crate::estimate::{Estimate, Method, Observation, gaussian_process, per_cell};
 use crate::plot::{Field, write_field};
 
 /// One parameter's map.
@@ -75,7 +76,7 @@ pub fn survey(
             )
         })
         .collect();
-    let e = gaussian_process(&obs, &points).map_err(|e| ShoreError::Content {
+    let e = gaussian_process(&per_cell(&obs, cell), &points).map_err(|e| ShoreError::Content {
         file: None,
         what: format!("{} map: {e}", parameter.name()),
     })?;
@@ -123,18 +124,20 @@ pub fn write(
         .iter()
         .map(|o| (o.y_m / cell, o.x_m / cell))
         .collect();
-    let how = match s.estimate.method {
+    let notes: Vec<String> = match s.estimate.method {
         Method::GaussianProcess {
             length_scale_m,
             amplitude,
             noise,
-        } => format!(
-            "Gaussian process: length scale {length_scale_m:.0} m, sd {amplitude:.3}, noise {noise:.3} {}",
-            p.unit()
-        ),
-        Method::InverseDistance { power } => format!("inverse distance, power {power}"),
+        } => vec![
+            "Gaussian process, fitted:".into(),
+            format!("length scale {length_scale_m:.0} m"),
+            format!("sd {amplitude:.3} {}", p.unit()),
+            format!("noise {noise:.3} {}", p.unit()),
+        ],
+        Method::InverseDistance { power } => vec![format!("inverse distance, power {power}")],
     };
-    let subtitle = format!("map {map_name} · {} samples · {how}", s.samples.len());
+    let subtitle = format!("map {map_name} · {} samples", s.samples.len());
     let mut written = Vec::new();
     let estimate_svg = dir.join(format!("map_{}.svg", p.name()));
     let title = format!("{}: the estimate from the samples", p.label());
@@ -150,6 +153,7 @@ pub fn write(
             range: finite_range(&s.estimate.mean),
             points: &points,
             points_label: "sample",
+            notes: &notes,
         },
     )?;
     written.push(estimate_svg);
@@ -171,6 +175,7 @@ pub fn write(
             range: (0.0, top.max(1e-9)),
             points: &points,
             points_label: "sample",
+            notes: &notes,
         },
     )?;
     written.push(sd_svg);

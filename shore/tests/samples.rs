@@ -303,10 +303,7 @@ fn a_map_from_the_samples_is_two_pictures_and_a_grid_qgis_reads() {
     }
     assert!(!d.join("maps/map_do.svg").exists() && !d.join("maps/map_ec.svg").exists());
     let svg = std::fs::read_to_string(d.join("maps/map_ph.svg")).unwrap();
-    assert!(
-        svg.contains("pH: the estimate from the samples")
-            && svg.contains("Gaussian process: length scale")
-    );
+    assert!(svg.contains("pH: the estimate from the samples") && svg.contains("length scale"));
     let text = std::fs::read_to_string(d.join("maps/map_ph.geojson")).unwrap();
     let geojson::GeoJson::FeatureCollection(fc) = text.parse().unwrap() else {
         panic!("not a FeatureCollection")

@@ -20,7 +20,7 @@ use std::rc::Rc;
 use std::sync::Arc;
 
 use onboard::boat::assemble::{Boat, Models, assemble};
-use onboard::boat::config::{BoatToml, KeyHex, PilotToml};
+use onboard::boat::config::{BoatToml, KeyHex, PilotToml, SamplesToml};
 use onboard::no_heap::agent::{Stats, Timing};
 use onboard::no_heap::fleet::ViewConfig;
 use onboard::no_heap::pilot::FallbackKind;
@@ -69,6 +69,9 @@ pub enum MissionError {
     /// something malformed, or commanded what its autopilot did not hear).
     #[error("boat {boat}: {what}")]
     Process { boat: usize, what: String },
+    /// What this runner cannot do yet.
+    #[error("{0}")]
+    Unsupported(&'static str),
 }
 
 /// What the boats patrol with.
@@ -134,6 +137,9 @@ pub struct MissionSpec {
     pub failure_probability: f64,
     /// Draw a progress bar on stderr (hidden when it is not a terminal).
     pub progress: bool,
+    /// The boats sample the simulated water into stores in this folder
+    /// (`boatN.store`); `None`: no probes.
+    pub samples: Option<PathBuf>,
 }
 
 impl MissionSpec {
@@ -155,6 +161,7 @@ impl MissionSpec {
             view: ViewConfig::default(),
             failure_probability: crate::env::DEFAULT_FAILURE_PROBABILITY,
             progress: false,
+            samples: None,
         }
     }
 
@@ -264,14 +271,43 @@ pub fn boat_tomls(env: &Env, spec: &MissionSpec, files: &BoatFiles) -> Vec<BoatT
                 wall_ms: None,
                 seed: Some(spec.seed),
             }),
+            samples: spec.samples.as_ref().map(|dir| SamplesToml {
+                store_file: absolute(dir).join(store_name(i)),
+                limit_bytes: None,
+                en_route_interval_ms: None,
+                dwell_ms: None,
+            }),
+            // The simulator fits its own probes (no simulator kind here).
+            probes: None,
         })
         .collect()
+}
+
+/// Boat `i`'s sample store in a mission's folder.
+pub fn store_name(i: usize) -> String {
+    format!("boat{i}.store")
+}
+
+/// The mission's water: the truth of `spec`'s seed over `map`, living
+/// over the mission's length.
+pub fn mission_water(map: &Map, spec: &MissionSpec) -> crate::water::Truth {
+    let cell = f64::from(map.cell_size_m());
+    crate::water::Truth::new(
+        map.cols() as f64 * cell,
+        map.rows() as f64 * cell,
+        crate::water::WaterSpec {
+            mission_s: f64::from(spec.steps) * spec.timing.step_ms as f64 / 1000.0,
+            ..crate::water::WaterSpec::new(spec.seed)
+        },
+    )
 }
 
 /// The boats of an in-process mission, polled by simulated time; each
 /// one's events go to the mission's log through its tap.
 struct InProcess {
     boats: Vec<Boat>,
+    /// Where each boat's simulated probes are (its cell), when it has them.
+    probes_at: Vec<Option<Rc<std::cell::Cell<Option<protocol::Cell>>>>>,
     events: Rc<RefCell<Vec<String>>>,
 }
 
@@ -285,6 +321,9 @@ impl Fleet for InProcess {
         log: &mut Vec<String>,
     ) -> Result<Option<u64>, MissionError> {
         let mut radio = SimRadio { channel, me: i };
+        if let Some(Some(at)) = self.probes_at.get(i) {
+            at.set(vessel.cell);
+        }
         let next = self.boats[i].poll(now_ms, &mut radio, vessel, &mut || false);
         log.append(&mut self.events.borrow_mut());
         Ok(next)
@@ -313,6 +352,17 @@ pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport,
     let events = Rc::new(RefCell::new(Vec::new()));
     let mut boats = Vec::with_capacity(spec.agents);
     let mut refused = Vec::with_capacity(spec.agents);
+    let mut probes_at = Vec::with_capacity(spec.agents);
+    if let Some(dir) = &spec.samples {
+        std::fs::create_dir_all(dir).map_err(|source| MissionError::Io {
+            what: format!("the samples folder {}", dir.display()),
+            source,
+        })?;
+    }
+    let water = spec
+        .samples
+        .as_ref()
+        .map(|_| Rc::new(mission_water(&map, spec)));
     for (i, toml) in boat_tomls(&env, spec, &files).into_iter().enumerate() {
         let mut cfg = onboard::boat::config::validate(toml, Path::new(""))
             .map_err(|source| MissionError::BoatToml { boat: i, source })?;
@@ -326,8 +376,22 @@ pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport,
             }
         }));
         refused.push(boat.model_refused().map(str::to_string));
+        probes_at.push(water.as_ref().map(|truth| {
+            let (probes, at) = crate::ezo_sim::boat_probes(
+                Rc::clone(truth),
+                spec.seed ^ (0x5052_4f42 + i as u64),
+                f64::from(map.cell_size_m()),
+                spec.timing.t0_ms,
+            );
+            boat.set_probes(Box::new(probes));
+            at
+        }));
         boats.push(boat);
     }
-    let mut fleet = InProcess { boats, events };
+    let mut fleet = InProcess {
+        boats,
+        probes_at,
+        events,
+    };
     drive(env, spec, &mut fleet, "inprocess", refused)
 }

@@ -321,10 +321,7 @@ impl MissionReport {
             seed: Some(self.seed),
             died_at: self.boats.iter().map(|b| b.died_at).collect(),
         };
-        let title = format!(
-            "Mission on {map_name}: {} boats, {}, seed {}",
-            self.agents, self.policy, self.seed
-        );
+        let title = self.title(map_name);
         let summary = self.summary();
         shore::plot::write_folder(
             dir,
@@ -335,5 +332,70 @@ impl MissionReport {
             self.into(),
             (&title, &summary),
         )
+    }
+
+    /// The title of the mission's `index.html`.
+    fn title(&self, map_name: &str) -> String {
+        format!(
+            "Mission on {map_name}: {} boats, {}, seed {}",
+            self.agents, self.policy, self.seed
+        )
+    }
+
+    /// [`MissionReport::write_folder`], and the boats' samples at the dock:
+    /// each boat's store in `stores` synced into `samples.db`, then
+    /// `samples.csv`, `samples.geojson` and each parameter's map
+    /// (`map_P.svg`, `map_P_sd.svg`) beside the mission's pictures, all in
+    /// `index.html`.
+    pub fn write_folder_with_samples(
+        &self,
+        dir: &std::path::Path,
+        map_name: &str,
+        map: &onboard::no_heap::world::Map,
+        stores: &std::path::Path,
+    ) -> Result<Vec<std::path::PathBuf>, shore::ShoreError> {
+        use shore::samples::SampleDb;
+        let mut written = self.write_folder(dir, map_name, map)?;
+        let mut db = shore::samples::SqliteDb::open(&dir.join("samples.db"))?;
+        let mut lines = String::from("\nSamples, synced from the boats' stores at the dock:\n");
+        for i in 0..self.agents {
+            let path = stores.join(super::store_name(i));
+            if !path.is_file() {
+                continue;
+            }
+            let got = shore::samples::import_store(&mut db, &path)?;
+            lines += &format!("  boat {i}: {} samples, {} new\n", got.samples, got.new);
+        }
+        let all = db.all()?;
+        let stations = all
+            .iter()
+            .filter(|s| s.kind == onboard::no_heap::water::sample::SampleKind::Station)
+            .count();
+        lines += &format!(
+            "  {} samples ({stations} station, {} en route): samples.csv, samples.geojson; each parameter's map below\n",
+            all.len(),
+            all.len() - stations
+        );
+        written.extend(shore::exports::write(dir, &all)?);
+        let maps = shore::survey::write_all(dir, map, map_name, None, &all)?;
+        let mut pictures: Vec<std::path::PathBuf> = written
+            .iter()
+            .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+            .cloned()
+            .collect();
+        pictures.extend(
+            maps.iter()
+                .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+                .cloned(),
+        );
+        written.extend(maps);
+        shore::plot::write_index(
+            dir,
+            &self.title(map_name),
+            &(self.summary() + &lines),
+            &pictures,
+        )
+        .map_err(shore::ShoreError::io(dir))?;
+        Ok(written)
     }
 }

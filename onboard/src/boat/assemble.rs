@@ -24,6 +24,7 @@ use crate::boat::event_log::{FORMAT, Start};
 use crate::boat::journal::{Journal, peers_heard};
 use crate::boat::model::{Expectations, TractPolicy};
 pub use crate::boat::ports::{BoatRadio, BoatVessel};
+use crate::boat::sampling::{Probes, Sampler, Where};
 use crate::no_heap::agent::{Agent, AgentConfig, Stats, Timing};
 use crate::no_heap::pilot::Pilot;
 use crate::no_heap::world::Map;
@@ -120,6 +121,7 @@ pub struct Boat {
     logged_step: u64,
     last: Stats,
     tap: Option<Tap>,
+    sampler: Option<Sampler>,
 }
 
 impl std::fmt::Debug for Boat {
@@ -258,6 +260,16 @@ pub fn assemble(cfg: &BoatConfig, map: Arc<Map>, models: &mut Models) -> Result<
         join: cfg.join,
     };
     let journal = Journal::open(map, cfg.event_log.as_deref(), start)?;
+    let sampler = match &cfg.samples {
+        Some(setup) => {
+            let (sampler, notes) = Sampler::open(setup, id, epoch)?;
+            for n in notes {
+                journal.say(Level::Info, format_args!("{n}"));
+            }
+            Some(sampler)
+        }
+        None => None,
+    };
     Ok(Boat {
         agent,
         journal,
@@ -271,6 +283,7 @@ pub fn assemble(cfg: &BoatConfig, map: Arc<Map>, models: &mut Models) -> Result<
         logged_step: 0,
         last: Stats::default(),
         tap: None,
+        sampler,
     })
 }
 
@@ -297,6 +310,23 @@ impl Boat {
     /// The planner's wall-clock cap per decision, ms (no planner: none).
     pub fn planner_wall_ms(&self) -> Option<u64> {
         self.planner_wall_ms
+    }
+
+    /// Fits the probes the sampler reads (`[samples]` must be configured:
+    /// without it the probes are not read, and `false` says so).
+    pub fn set_probes(&mut self, probes: Box<dyn Probes>) -> bool {
+        match self.sampler.as_mut() {
+            Some(s) => {
+                s.set_probes(probes);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The sampler, when `[samples]` is configured.
+    pub fn sampler(&self) -> Option<&Sampler> {
+        self.sampler.as_ref()
     }
 
     /// Watches every poll (a simulator's hook; see [`Tap`]).
@@ -328,6 +358,16 @@ impl Boat {
         let events = self
             .journal
             .after_poll(now_ms, &mut self.agent, vessel.autopilot());
+        let step = u32::try_from(self.step_of(now_ms)).unwrap_or(u32::MAX);
+        if let Some(sampler) = self.sampler.as_mut() {
+            let here = Where {
+                cell: vessel.position(),
+                position: vessel.fix(now_ms),
+            };
+            for note in sampler.poll(now_ms, step, self.agent.waypoint(), here) {
+                self.journal.say(Level::Error, format_args!("{note}"));
+            }
+        }
         if self.step_of(now_ms) != self.logged_step {
             self.once_a_step(now_ms, radio, vessel);
         }
@@ -351,6 +391,12 @@ impl Boat {
             self.agent.join_at(now_ms);
         }
         self.logged_step = self.step_of(now_ms);
+        if self.sampler.as_ref().is_some_and(|s| !s.has_probes()) {
+            warn!(
+                "boat {}: [samples] is configured but no probes are fitted ([probes]): no samples will be taken",
+                self.id
+            );
+        }
         if self.model_refused.is_some()
             && let Some(v) = vessel.autopilot()
         {
@@ -426,6 +472,21 @@ impl Boat {
             None => (vessel.position(), None, false),
         };
         let stats = *self.agent.stats();
+        if let Some(s) = &self.sampler {
+            let c = s.counts();
+            self.journal.say(
+                Level::Info,
+                format_args!(
+                    "samples: {} station and {} en route stored in {} ({} station samples not yet acknowledged); {} refused by the store, {} readings skipped without a fix",
+                    c.station,
+                    c.en_route,
+                    s.store().path().display(),
+                    s.store().unacknowledged().count(),
+                    c.refused,
+                    c.no_fix
+                ),
+            );
+        }
         self.journal.end(now_ms, cell, autopilot, last_sent, stats);
     }
 }

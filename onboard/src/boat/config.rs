@@ -80,6 +80,64 @@ pub struct BoatToml {
     /// The fleet planner (absent: the model or fallback decides alone).
     #[serde(default)]
     pub pilot: Option<PilotToml>,
+    /// Water samples: where they are kept and when they are taken
+    /// (absent: the boat takes none).
+    #[serde(default)]
+    pub samples: Option<SamplesToml>,
+    /// The water-quality probes (absent: none fitted).
+    #[serde(default)]
+    pub probes: Option<ProbesToml>,
+}
+
+/// `[samples]`: the store and the sampling rhythm.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SamplesToml {
+    /// The sample store (created if missing; kept across reboots).
+    pub store_file: PathBuf,
+    /// The store's bound, bytes (default 64 MiB).
+    #[serde(default)]
+    pub limit_bytes: Option<u64>,
+    /// Ms between en-route readings (default 1000: what the circuits
+    /// allow; a reading of five circuits takes 4.5 s, so it is the floor).
+    #[serde(default)]
+    pub en_route_interval_ms: Option<u64>,
+    /// Ms the boat waits in a step's cell for the probes to settle before
+    /// its station sample (default 60 000).
+    #[serde(default)]
+    pub dwell_ms: Option<u64>,
+}
+
+/// `[probes]`: the circuits on the boat's I2C bus.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbesToml {
+    /// `ezo`: Atlas Scientific EZO circuits over I2C.
+    pub kind: String,
+    /// The I2C bus device (default `/dev/i2c-1`, the Pi's header pins 3/5).
+    #[serde(default)]
+    pub bus: Option<PathBuf>,
+    /// The circuits fitted, by parameter: `temp`, `ph`, `do`, `orp`, `ec`.
+    pub fitted: Vec<String>,
+    /// Addresses other than the circuits' defaults, by parameter.
+    #[serde(default)]
+    pub addresses: std::collections::BTreeMap<String, u8>,
+}
+
+/// `[samples]`, validated.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SamplingSetup {
+    pub store_file: PathBuf,
+    pub limit_bytes: u64,
+    pub en_route_interval_ms: u64,
+    pub dwell_ms: u64,
+}
+
+/// `[probes]`, validated: the bus and its circuits.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ProbesSetup {
+    pub bus: PathBuf,
+    pub circuits: Vec<crate::no_heap::water::ezo::Circuit>,
 }
 
 /// `[pilot]`: the fleet planner's budget.
@@ -378,6 +436,10 @@ pub struct BoatConfig {
     pub radio: Option<RadioSettings>,
     /// The fleet planner, when `[pilot] planner = true`.
     pub planner: Option<PlannerSetup>,
+    /// Water samples, when `[samples]` is there.
+    pub samples: Option<SamplingSetup>,
+    /// The probes, when `[probes]` is there.
+    pub probes: Option<ProbesSetup>,
 }
 
 /// Why a `boat.toml` was refused, in one line: the file (when it was read
@@ -596,6 +658,15 @@ fn checked(raw: BoatToml, base: &Path) -> Result<BoatConfig, String> {
         _ => None,
     };
     let resolve = |p: &Path| base.join(p);
+    let samples = raw
+        .samples
+        .as_ref()
+        .map(|s| sampling_setup(s, &timing, resolve))
+        .transpose()?;
+    let probes = raw.probes.as_ref().map(probes_setup).transpose()?;
+    if probes.is_some() && samples.is_none() {
+        return Err("probes: the probes need a [samples] table with store_file (where their samples are kept)".into());
+    }
     Ok(BoatConfig {
         boat_id: raw.boat_id,
         fleet_size: raw.fleet_size,
@@ -617,6 +688,99 @@ fn checked(raw: BoatToml, base: &Path) -> Result<BoatConfig, String> {
         geo: raw.geo,
         radio,
         planner,
+        samples,
+        probes,
+    })
+}
+
+fn sampling_setup(
+    s: &SamplesToml,
+    timing: &Timing,
+    resolve: impl Fn(&Path) -> PathBuf,
+) -> Result<SamplingSetup, String> {
+    if s.store_file.as_os_str().is_empty() {
+        return Err("samples.store_file: empty; name the sample store's file".into());
+    }
+    let limit_bytes = s
+        .limit_bytes
+        .unwrap_or(crate::boat::store::DEFAULT_LIMIT_BYTES);
+    let smallest = 100 * crate::boat::store::SAMPLE_RECORD_LEN as u64;
+    if limit_bytes < smallest {
+        return Err(format!(
+            "samples.limit_bytes: {limit_bytes} is below {smallest} (a hundred samples)"
+        ));
+    }
+    let en_route_interval_ms = s.en_route_interval_ms.unwrap_or(1000);
+    if en_route_interval_ms == 0 {
+        return Err(
+            "samples.en_route_interval_ms: must be above 0 (1000: a reading a second)".into(),
+        );
+    }
+    let dwell_ms = s.dwell_ms.unwrap_or(60_000);
+    if dwell_ms >= timing.step_ms {
+        return Err(format!(
+            "samples.dwell_ms: {dwell_ms} is not shorter than timing.step_ms {}: no station sample could be taken",
+            timing.step_ms
+        ));
+    }
+    Ok(SamplingSetup {
+        store_file: resolve(&s.store_file),
+        limit_bytes,
+        en_route_interval_ms,
+        dwell_ms,
+    })
+}
+
+fn probes_setup(p: &ProbesToml) -> Result<ProbesSetup, String> {
+    use crate::no_heap::water::Parameter;
+    use crate::no_heap::water::ezo::Circuit;
+    if p.kind != "ezo" {
+        return Err(format!(
+            "probes.kind: {:?} is not ezo (Atlas Scientific EZO circuits over I2C)",
+            p.kind
+        ));
+    }
+    let mut circuits: Vec<Circuit> = Vec::new();
+    for name in &p.fitted {
+        let parameter = Parameter::from_name(name)
+            .ok_or_else(|| format!("probes.fitted: {name:?} is not temp, ph, do, orp or ec"))?;
+        if circuits.iter().any(|c| c.parameter == parameter) {
+            return Err(format!("probes.fitted: {name:?} twice"));
+        }
+        circuits.push(Circuit::new(parameter));
+    }
+    if circuits.is_empty() {
+        return Err(
+            "probes.fitted: empty; name the circuits fitted (temp, ph, do, orp, ec)".into(),
+        );
+    }
+    for (name, &address) in &p.addresses {
+        let parameter = Parameter::from_name(name)
+            .ok_or_else(|| format!("probes.addresses: {name:?} is not temp, ph, do, orp or ec"))?;
+        if !(0x08..=0x77).contains(&address) {
+            return Err(format!(
+                "probes.addresses.{name}: {address} is not a 7-bit I2C address in 8..=119"
+            ));
+        }
+        let c = circuits
+            .iter_mut()
+            .find(|c| c.parameter == parameter)
+            .ok_or_else(|| format!("probes.addresses.{name}: no such circuit in probes.fitted"))?;
+        *c = c.at(address);
+    }
+    for (i, a) in circuits.iter().enumerate() {
+        if let Some(b) = circuits[..i].iter().find(|b| b.address == a.address) {
+            return Err(format!(
+                "probes.addresses: {} and {} both at {:#04x}",
+                b.parameter.name(),
+                a.parameter.name(),
+                a.address
+            ));
+        }
+    }
+    Ok(ProbesSetup {
+        bus: p.bus.clone().unwrap_or_else(|| PathBuf::from("/dev/i2c-1")),
+        circuits,
     })
 }
 

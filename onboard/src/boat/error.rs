@@ -38,6 +38,15 @@ pub enum BoatError {
     #[cfg(feature = "mavlink")]
     #[error(transparent)]
     Autopilot(#[from] crate::boat::autopilot::ConnectError),
+    /// The sample store of `[samples]` could not be opened.
+    #[error(transparent)]
+    Store(#[from] crate::boat::store::StoreError),
+    /// The probes of `[probes]` could not be opened.
+    #[error("probes.bus {}: {reason}", bus.display())]
+    Probes {
+        bus: std::path::PathBuf,
+        reason: String,
+    },
     /// The mission's clock says it cannot run now.
     #[error(
         "timing.t0_ms: the mission ({steps} steps from {t0_ms} ms) ended at {end_ms} ms, before now ({now_ms} ms)"

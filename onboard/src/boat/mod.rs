@@ -13,6 +13,7 @@
 //! | [`epoch`] | `std` | the boot epoch, durable across reboots and power cuts |
 //! | [`golden`] | `std` | golden-vector files (the reference outputs of a model) |
 //! | [`event_log`] | `std` | the boat's event log (JSON lines), written and read back |
+//! | [`sampling`] | `drive` | when the boat samples (en route, and at each step's cell after the dwell) and the probes' thread |
 //! | [`store`] | `std` | the sample store: every sample, CRC'd and synced, kept through power cuts until the shore has it |
 //! | [`model`] | `tract` | the exported network under tract |
 //! | [`ort_runtime`] | `ort` | ONNX Runtime, the reference runtime of `verify-model` |
@@ -47,6 +48,8 @@ pub mod model;
 pub mod ort_runtime;
 #[cfg(feature = "drive")]
 pub mod ports;
+#[cfg(feature = "drive")]
+pub mod sampling;
 pub mod store;
 mod toml_input;
 

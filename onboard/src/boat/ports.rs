@@ -8,6 +8,7 @@
 use crate::boat::autopilot::MavlinkVessel;
 use crate::no_heap::ports::memory::{MemRadio, MemVessel};
 use crate::no_heap::ports::{Radio, Vessel};
+use crate::no_heap::water::sample::LatLonE7;
 
 /// What the boat's loop asks of a radio beyond the agent's port: its own
 /// counters, for the once-a-step line.
@@ -28,6 +29,11 @@ pub trait BoatVessel: Vessel {
     fn autopilot(&mut self) -> Option<&mut MavlinkVessel> {
         None
     }
+    /// The boat's fix in latitude/longitude at `now_ms`, if the vessel
+    /// knows one (an autopilot does; a vessel of cells only does not).
+    fn fix(&mut self, _now_ms: u64) -> Option<LatLonE7> {
+        None
+    }
 }
 
 impl BoatVessel for MavlinkVessel {
@@ -36,6 +42,9 @@ impl BoatVessel for MavlinkVessel {
     }
     fn autopilot(&mut self) -> Option<&mut MavlinkVessel> {
         Some(self)
+    }
+    fn fix(&mut self, now_ms: u64) -> Option<LatLonE7> {
+        self.state.fix(now_ms)
     }
 }
 
@@ -47,6 +56,9 @@ impl<V: BoatVessel + ?Sized> BoatVessel for &mut V {
     }
     fn autopilot(&mut self) -> Option<&mut MavlinkVessel> {
         V::autopilot(self)
+    }
+    fn fix(&mut self, now_ms: u64) -> Option<LatLonE7> {
+        V::fix(self, now_ms)
     }
 }
 

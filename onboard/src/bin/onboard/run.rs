@@ -8,10 +8,28 @@ use std::path::Path;
 
 use onboard::boat::assemble::{Boat, BoatRadio, Models, assemble, load_map, open_autopilot};
 use onboard::boat::autopilot::MavlinkVessel;
-use onboard::boat::config::{self as boat_config, BoatConfig, LinkToml};
+use onboard::boat::config::{self as boat_config, BoatConfig, LinkToml, ProbesSetup};
 use onboard::boat::drive::{SystemClock, drive};
 use onboard::boat::error::BoatError;
 use onboard::boat::links;
+
+/// The probes of `[probes]` fitted to the boat's sampler.
+#[cfg(feature = "linux-hal")]
+fn fit_probes(boat: &mut Boat, probes: &ProbesSetup) -> Result<(), BoatError> {
+    let thread = onboard::boat::sampling::open_probes(probes)?;
+    boat.set_probes(Box::new(thread));
+    Ok(())
+}
+
+/// A build without the Linux drivers has no I2C bus.
+#[cfg(not(feature = "linux-hal"))]
+fn fit_probes(_boat: &mut Boat, probes: &ProbesSetup) -> Result<(), BoatError> {
+    Err(BoatError::Probes {
+        bus: probes.bus.clone(),
+        reason: "this onboard was built without the Linux drivers (feature linux-hal): no I2C"
+            .into(),
+    })
+}
 
 pub fn run(config: &Path) -> Result<(), BoatError> {
     let cfg = boat_config::load(config)?;
@@ -28,6 +46,9 @@ pub fn run(config: &Path) -> Result<(), BoatError> {
             .into(),
     })?;
     let mut boat = assemble(&cfg, map, &mut Models::default())?;
+    if let Some(probes) = &cfg.probes {
+        fit_probes(&mut boat, probes)?;
+    }
     // The config refuses a real radio without [radio]; never missing here.
     #[cfg(feature = "linux-hal")]
     let settings = || {

@@ -117,6 +117,8 @@ pub struct Agent<P, S, M> {
     last_status: [PeerStatus; MAX_BOATS],
     /// The joint decision of the last step and the situation it saw.
     last_moves: [Move; MAX_BOATS],
+    /// The last step decided and the waypoint sent for it.
+    waypoint: Option<(u32, Cell)>,
     last_marks: [BoatMark; MAX_BOATS],
     decision_visits: VisitState,
     blocked: [bool; MAX_CELLS],
@@ -218,6 +220,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
             phase: Phase::Sense,
             last_status: [PeerStatus::Unknown; MAX_BOATS],
             last_moves: [Move::Stay; MAX_BOATS],
+            waypoint: None,
             last_marks: [BoatMark {
                 cell: Cell::new(u8::MAX, u8::MAX),
                 dead: true,
@@ -260,6 +263,12 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
     pub fn last_decision(&self) -> (&[Move], &[BoatMark]) {
         let n = self.view.fleet_size();
         (&self.last_moves[..n], &self.last_marks[..n])
+    }
+
+    /// The last step decided and the cell this boat's helm was sent to
+    /// for it (`None` before the first decision).
+    pub fn waypoint(&self) -> Option<(u32, Cell)> {
+        self.waypoint
     }
 
     /// The step under way (the next to decide); the mission's length once
@@ -788,6 +797,7 @@ impl<P: Policy, S: AsMut<[f32]>, M: core::ops::Deref<Target = Map>> Agent<P, S, 
         self.last_moves = moves;
         self.last_marks = marks;
         let waypoint = self.map.target(cell, moves[me]).unwrap_or(cell);
+        self.waypoint = Some((k, waypoint));
         if let Err(e) = vessel.command(waypoint) {
             self.stats.command_errors += 1;
             self.event(Event::Helm {

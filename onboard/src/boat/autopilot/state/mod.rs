@@ -353,6 +353,16 @@ impl AutopilotState {
             .cell(now_ms, self.settings.lost_after_ms, &mut self.events)
     }
 
+    /// The boat's fix in latitude/longitude × 10⁷ while it is one (the
+    /// rules of [`AutopilotState::position`]; call that first each turn).
+    pub fn fix(&self, now_ms: u64) -> Option<crate::no_heap::water::sample::LatLonE7> {
+        let (lat, lon) = self.position.fix(now_ms, self.settings.lost_after_ms)?;
+        crate::no_heap::water::sample::LatLonE7::new(
+            (lat * 1e7).round() as i32,
+            (lon * 1e7).round() as i32,
+        )
+    }
+
     /// The charge the boat believes (`None`: the autopilot reports none;
     /// the rules are [`battery`]'s).
     pub fn charge(&mut self) -> Option<Charge> {

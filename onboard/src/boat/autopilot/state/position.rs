@@ -62,6 +62,14 @@ impl Position {
         self.fix = Some((now_ms, f64::from(p.lat) * 1e-7, f64::from(p.lon) * 1e-7));
     }
 
+    /// The last position in degrees while it is a fix by the rules of
+    /// [`Position::cell`] (fresh, not 0°, 0°, 3D or better, on the map).
+    pub(super) fn fix(&self, now_ms: u64, lost_after_ms: u64) -> Option<(f64, f64)> {
+        let (at, lat, lon) = self.fix?;
+        let fresh = now_ms.saturating_sub(at) <= lost_after_ms;
+        (fresh && !self.no_fix && !self.off_map && (lat, lon) != (0.0, 0.0)).then_some((lat, lon))
+    }
+
     /// A GPS_RAW_INT's fix type.
     pub(super) fn gps_raw(&mut self, fix_type: GpsFixType) {
         self.gps_fix = Some(fix_type);
