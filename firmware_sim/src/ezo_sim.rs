@@ -286,6 +286,14 @@ pub fn all_circuits() -> Vec<Circuit> {
 /// Bytes of a reply the driver reads (for tests that read the bus by hand).
 pub const READ_LEN: usize = REPLY_LEN;
 
+/// A boat's simulated probes: the boat's own EZO driver on a [`SimBus`].
+#[cfg(feature = "missions")]
+pub type SimProbes =
+    onboard::boat::sampling::ProbesNow<onboard::no_heap::water::ezo::Ezo<SimBus, SimDelay>>;
+
+/// Where a boat's simulated probes are: the cell its runner last saw it in.
+pub type ProbesAt = Rc<std::cell::Cell<Option<protocol::Cell>>>;
+
 #[cfg(feature = "missions")]
 /// A boat's simulated probes in the simulated lake: all five circuits on
 /// a [`SimBus`] (noise seeded by `seed`), read by the boat's own EZO
@@ -297,10 +305,7 @@ pub fn boat_probes(
     seed: u64,
     cell_m: f64,
     t0_ms: u64,
-) -> (
-    onboard::boat::sampling::ProbesNow<onboard::no_heap::water::ezo::Ezo<SimBus, SimDelay>>,
-    Rc<std::cell::Cell<Option<protocol::Cell>>>,
-) {
+) -> (SimProbes, ProbesAt) {
     let bus = SimBus::new(&all_circuits(), seed);
     let mut ezo = onboard::no_heap::water::ezo::Ezo::new(bus.clone(), bus.delay());
     for c in all_circuits() {

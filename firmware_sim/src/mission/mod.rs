@@ -307,7 +307,7 @@ pub fn mission_water(map: &Map, spec: &MissionSpec) -> crate::water::Truth {
 struct InProcess {
     boats: Vec<Boat>,
     /// Where each boat's simulated probes are (its cell), when it has them.
-    probes_at: Vec<Option<Rc<std::cell::Cell<Option<protocol::Cell>>>>>,
+    probes_at: Vec<Option<crate::ezo_sim::ProbesAt>>,
     events: Rc<RefCell<Vec<String>>>,
 }
 
