@@ -17,13 +17,13 @@ def interval(xs):
 
 
 def fmt(i):
-    return f"{i[0]:.3f} ± {i[1]:.3f}"
+    return f"{i[0]:.3f} ± {i[1]:.3f}".replace("-", "−", 1)
 
 
 def main(path):
     r = json.load(open(path))
-    print(f"{r['agents']} boats on {r['map']}, {r['parameter']}, {r['episodes']} episodes of seed {r['seed']}")
-    print("| policy | cells sampled | GP RMSE | GP R² | inverse distance RMSE | inverse distance R² | GP − inverse distance RMSE (paired) |")
+    print(f"| {r['parameter']} on {r['map']} | cells sampled | GP RMSE | GP R² | inverse distance RMSE | inverse distance R² | GP − inverse distance RMSE (paired) |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for run in r["runs"]:
         e = run["episodes"]
         col = lambda k: [x[k] for x in e]
@@ -32,9 +32,12 @@ def main(path):
               f"{fmt(interval(col('gp_r2')))} | {fmt(interval(col('idw_rmse')))} | {fmt(interval(col('idw_r2')))} | "
               f"{fmt(interval(diff))} |")
     base = r["runs"][0]
+    print()
+    print(f"| {r['parameter']} on {r['map']}, paired | GP RMSE − {base['policy']}'s | GP R² − {base['policy']}'s |")
+    print("| --- | ---: | ---: |")
     for run in r["runs"][1:]:
         d = lambda k: [a[k] - b[k] for a, b in zip(run["episodes"], base["episodes"])]
-        print(f"| {run['policy']} − {base['policy']} | GP RMSE {fmt(interval(d('gp_rmse')))} | GP R² {fmt(interval(d('gp_r2')))} |")
+        print(f"| {run['policy']} | {fmt(interval(d('gp_rmse')))} | {fmt(interval(d('gp_r2')))} |")
 
 
 if __name__ == "__main__":

@@ -241,9 +241,16 @@ impl SurveyComparison {
         let f = |i: Interval| format!("{:.3} ± {:.3}", i.mean, i.half_width);
         let mut s = format!(
             "{} boats on {}, {}, {} episodes of seed {} ({} s a step); RMSE in {unit}, 95 % intervals\n\n\
-             | policy | cells sampled | GP RMSE | GP R² | inverse distance RMSE | inverse distance R² | GP − inverse distance RMSE (paired) |\n\
+             | {} on {} | cells sampled | GP RMSE | GP R² | inverse distance RMSE | inverse distance R² | GP − inverse distance RMSE (paired) |\n\
              | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
-            self.agents, self.map, self.parameter, self.episodes, self.seed, self.step_s
+            self.agents,
+            self.map,
+            self.parameter,
+            self.episodes,
+            self.seed,
+            self.step_s,
+            self.parameter,
+            self.map
         );
         for r in &self.runs {
             let diff = r

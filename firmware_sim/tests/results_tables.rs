@@ -151,3 +151,144 @@ fn the_battery_table_is_the_stored_runs() {
         assert_eq!(row[4], against(i, 1), "{}: / greedy", row[0]);
     }
 }
+
+/// `x` with a typographic minus, as the tables write it.
+fn signed(x: f64, decimals: usize) -> String {
+    let s = format!("{x:+.decimals$}");
+    s.replacen('-', "−", 1)
+}
+
+#[test]
+fn the_planner_budget_table_is_the_stored_runs() {
+    let doc = repo("docs/RESULTS.md");
+    let rows = table_rows(
+        &doc,
+        0,
+        "| iterations | R̄ | paired ΔR over greedy | / greedy | ms per decision |",
+    );
+    assert_eq!(rows.len(), 4, "{rows:?}");
+    let stored: Value = serde_json::from_str(&repo("docs/compare/budget_n4.json")).unwrap();
+    assert_eq!(
+        (
+            stored["agents"].as_u64(),
+            stored["episodes"].as_u64(),
+            stored["seed"].as_u64()
+        ),
+        (Some(4), Some(300), Some(11))
+    );
+    let r: Vec<Vec<f64>> = stored["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(rewards)
+        .collect();
+    for (i, row) in rows.iter().enumerate() {
+        let (m, ci) = mean_ci(&r[i]);
+        assert_eq!(row[1], format!("{m:.2} ± {ci:.2}"), "{}", row[0]);
+        if i == 0 {
+            continue;
+        }
+        let diff: Vec<f64> = r[i].iter().zip(&r[0]).map(|(a, b)| a - b).collect();
+        let (d, dci) = mean_ci(&diff);
+        assert_eq!(row[2], format!("{} ± {dci:.2}", signed(d, 2)), "{}", row[0]);
+        assert_eq!(row[3], format!("{:.3}", m / mean_ci(&r[0]).0), "{}", row[0]);
+    }
+}
+
+#[test]
+fn the_trefoil_table_is_the_stored_runs_of_the_shipped_policies() {
+    let doc = repo("docs/RESULTS.md");
+    let rows = table_rows(
+        &doc,
+        0,
+        "| policy | training | R̄ (95 %) | μ̄ | paired ΔR vs greedy | ratio |",
+    );
+    let stored: Value = serde_json::from_str(&repo("docs/compare/trefoil_n3.json")).unwrap();
+    assert_eq!(stored["map"].as_str(), Some("trefoil_lake"));
+    let runs = stored["runs"].as_array().unwrap();
+    let by_name = |name: &str| runs.iter().find(|r| r["policy"] == name).unwrap();
+    let greedy = rewards(by_name("greedy"));
+    // The rows of policies kept in the repository (the others' nets were
+    // not kept; the text says so).
+    for (row_start, policy) in [
+        ("lawn mower", "lawnmower"),
+        ("greedy", "greedy"),
+        ("trefoil_n3: from `ddql_n3`", "trefoil_n3"),
+        ("fleet planner, 3000 iterations", "planner:3000"),
+    ] {
+        let row = rows
+            .iter()
+            .find(|r| r[0] == row_start)
+            .unwrap_or_else(|| panic!("{row_start}"));
+        let run = by_name(policy);
+        let r = rewards(run);
+        let (m, ci) = mean_ci(&r);
+        let cells: Vec<&str> = row.iter().map(String::as_str).collect();
+        assert!(
+            cells.contains(&format!("{m:.2} ± {ci:.2}").as_str()),
+            "{row_start}: {cells:?}"
+        );
+        let mu = column(run, "mus").iter().sum::<f64>() / r.len() as f64;
+        assert!(
+            cells.contains(&format!("{mu:.2}").as_str()),
+            "{row_start}: μ̄ {mu:.2} in {cells:?}"
+        );
+        if policy != "greedy" {
+            let diff: Vec<f64> = r.iter().zip(&greedy).map(|(a, b)| a - b).collect();
+            let (d, dci) = mean_ci(&diff);
+            let want = format!("{} ± {dci:.2}", signed(d, 2));
+            assert!(
+                cells.contains(&want.as_str()),
+                "{row_start}: {want} in {cells:?}"
+            );
+            let ratio = format!("{:.3}", m / mean_ci(&greedy).0);
+            assert!(
+                cells.contains(&ratio.as_str()),
+                "{row_start}: {ratio} in {cells:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_map_quality_tables_are_the_stored_surveys() {
+    let doc = repo("docs/RESULTS.md");
+    let section = doc
+        .find("## Mapping the water")
+        .expect("the map-quality section");
+    for file in ["do_14x10_n3", "ph_14x10_n3", "do_29x19_n3", "ph_29x19_n3"] {
+        let stored: Value =
+            serde_json::from_str(&repo(&format!("docs/survey/{file}.json"))).unwrap();
+        assert_eq!(
+            (stored["episodes"].as_u64(), stored["seed"].as_u64()),
+            (Some(300), Some(11))
+        );
+        let header = format!(
+            "| {} on {} | cells sampled | GP RMSE | GP R² | inverse distance RMSE | inverse distance R² | GP − inverse distance RMSE (paired) |",
+            stored["parameter"].as_str().unwrap(),
+            stored["map"].as_str().unwrap()
+        );
+        let rows = table_rows(&doc, section, &header);
+        let runs = stored["runs"].as_array().unwrap();
+        assert_eq!(rows.len(), runs.len(), "{file}");
+        let f = |xs: &[f64]| {
+            let (m, ci) = mean_ci(xs);
+            format!("{m:.3} ± {ci:.3}").replacen('-', "−", 1)
+        };
+        for (row, run) in rows.iter().zip(runs) {
+            let e = run["episodes"].as_array().unwrap();
+            let col = |k: &str| e.iter().map(|x| x[k].as_f64().unwrap()).collect::<Vec<_>>();
+            assert_eq!(row[0], run["policy"].as_str().unwrap());
+            assert_eq!(row[2], f(&col("gp_rmse")), "{file} {}", row[0]);
+            assert_eq!(row[3], f(&col("gp_r2")), "{file} {}", row[0]);
+            assert_eq!(row[4], f(&col("idw_rmse")), "{file} {}", row[0]);
+            assert_eq!(row[5], f(&col("idw_r2")), "{file} {}", row[0]);
+            let diff: Vec<f64> = col("gp_rmse")
+                .iter()
+                .zip(col("idw_rmse"))
+                .map(|(a, b)| a - b)
+                .collect();
+            assert_eq!(row[6], f(&diff), "{file} {}", row[0]);
+        }
+    }
+}

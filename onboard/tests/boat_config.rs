@@ -471,3 +471,77 @@ fn the_planner_is_configured_by_pilot_and_its_bounds_are_named() {
         assert!(e.contains(key), "{table}: {e}");
     }
 }
+
+#[test]
+fn samples_and_probes_are_checked_and_their_paths_resolved() {
+    let with = |extra: &str| parse(&format!("{GOOD}\n{extra}"));
+    let cfg = with(
+        "[samples]\nstore_file = \"samples.store\"\n\n[probes]\nkind = \"ezo\"\nfitted = [\"temp\", \"ph\"]\naddresses = { ph = 0x70 }\n",
+    )
+    .unwrap();
+    let s = cfg.samples.unwrap();
+    assert_eq!(s.store_file, Path::new("/etc/lakepatrol/samples.store"));
+    assert_eq!((s.en_route_interval_ms, s.dwell_ms), (1000, 60_000));
+    let p = cfg.probes.unwrap();
+    assert_eq!(p.bus, Path::new("/dev/i2c-1"));
+    let addresses: Vec<(&str, u8)> = p
+        .circuits
+        .iter()
+        .map(|c| (c.parameter.name(), c.address))
+        .collect();
+    assert_eq!(addresses, [("temp", 0x66), ("ph", 0x70)]);
+    for (extra, start) in [
+        (
+            "[samples]\nstore_file = \"\"\n",
+            "samples.store_file: empty",
+        ),
+        (
+            "[samples]\nstore_file = \"s\"\ndwell_ms = 900000\n",
+            "samples.dwell_ms: 900000 is not shorter",
+        ),
+        (
+            "[samples]\nstore_file = \"s\"\nen_route_interval_ms = 0\n",
+            "samples.en_route_interval_ms: must be above 0",
+        ),
+        (
+            "[samples]\nstore_file = \"s\"\nlimit_bytes = 10\n",
+            "samples.limit_bytes: 10 is below",
+        ),
+        (
+            "[probes]\nkind = \"ezo\"\nfitted = [\"ph\"]\n",
+            "probes: the probes need a [samples] table",
+        ),
+        (
+            "[samples]\nstore_file = \"s\"\n[probes]\nkind = \"sim\"\nfitted = [\"ph\"]\n",
+            "probes.kind: \"sim\" is not ezo",
+        ),
+        (
+            "[samples]\nstore_file = \"s\"\n[probes]\nkind = \"ezo\"\nfitted = [\"ph\", \"ph\"]\n",
+            "probes.fitted: \"ph\" twice",
+        ),
+        (
+            "[samples]\nstore_file = \"s\"\n[probes]\nkind = \"ezo\"\nfitted = [\"salt\"]\n",
+            "probes.fitted: \"salt\" is not temp",
+        ),
+        (
+            "[samples]\nstore_file = \"s\"\n[probes]\nkind = \"ezo\"\nfitted = []\n",
+            "probes.fitted: empty",
+        ),
+        (
+            "[samples]\nstore_file = \"s\"\n[probes]\nkind = \"ezo\"\nfitted = [\"ph\"]\naddresses = { do = 0x61 }\n",
+            "probes.addresses.do: no such circuit",
+        ),
+        (
+            "[samples]\nstore_file = \"s\"\n[probes]\nkind = \"ezo\"\nfitted = [\"ph\"]\naddresses = { ph = 0x7f }\n",
+            "probes.addresses.ph: 127 is not a 7-bit",
+        ),
+        (
+            "[samples]\nstore_file = \"s\"\n[probes]\nkind = \"ezo\"\nfitted = [\"ph\", \"ec\"]\naddresses = { ph = 0x64 }\n",
+            "probes.addresses: ph and ec both at 0x64",
+        ),
+    ] {
+        let e = with(extra).unwrap_err();
+        assert!(e.starts_with(start), "{extra:?}: {e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+}

@@ -111,7 +111,7 @@ pub enum StoreError {
         source: std::io::Error,
     },
     /// The file reached its bound (see the module's documentation).
-    #[error("sample store {}: full ({bytes} of {limit} bytes): a {what} was not stored", path.display())]
+    #[error("sample store {}: full ({bytes} of {limit} bytes): {what} not stored", path.display())]
     Full {
         path: PathBuf,
         bytes: u64,
