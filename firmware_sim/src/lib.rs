@@ -8,7 +8,8 @@
 //! and loop on the [`lockstep`] hub's ports, with the ArduPilot stand-in
 //! [`autopilot_sim`]), the loss sweep ([`sweep`]) and the battery scenario
 //! ([`batteries`]); the lake's [`water`], simulated probes ([`ezo_sim`])
-//! and how well each policy maps the water ([`survey`]). Pictures, map lookup, a mission's review from event
+//! and how well each policy maps the water ([`survey`]); the sample
+//! store's power-cut trials ([`power_cuts`]). Pictures, map lookup, a mission's review from event
 //! logs and the import of a lake outline are the shore's (the `shore`
 //! crate), which the simulator draws its missions with.
 
@@ -31,6 +32,7 @@ pub mod loopback;
 #[cfg(feature = "missions")]
 pub mod mission;
 pub mod policy;
+pub mod power_cuts;
 pub mod rollout;
 pub mod survey;
 #[cfg(feature = "missions")]

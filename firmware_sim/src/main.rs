@@ -67,6 +67,32 @@ enum Command {
     /// it arrives in, the Gaussian-process and inverse-distance estimates
     /// are scored against the truth (RMSE, R²), paired over the episodes.
     Survey(SurveyArgs),
+    /// The boat's sample store under power cuts: a writer process killed
+    /// at random instants, the store reopened as a rebooting boat does;
+    /// every sample said stored must survive, none twice.
+    PowerCuts(PowerCutsArgs),
+}
+
+#[derive(Args)]
+struct PowerCutsArgs {
+    /// Kills (each a boot with its own epoch).
+    #[arg(long, default_value_t = 1000)]
+    trials: u32,
+    /// Each kill comes 1..=MAX_MS ms after the writer starts.
+    #[arg(long, default_value_t = 40)]
+    max_ms: u64,
+    /// The seed of the kill instants.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Folder for the store (default: a temporary one).
+    #[arg(long)]
+    dir: Option<PathBuf>,
+    /// The store_writer binary (default: beside this one).
+    #[arg(long)]
+    writer: Option<PathBuf>,
+    /// Print the JSON report instead of the line.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -772,6 +798,23 @@ fn run_survey(args: SurveyArgs) -> Result<(), SimError> {
     Ok(())
 }
 
+fn run_power_cuts(args: PowerCutsArgs) -> Result<(), SimError> {
+    let writer = args.writer.unwrap_or_else(|| {
+        let exe = std::env::current_exe().unwrap_or_default();
+        exe.with_file_name("store_writer")
+    });
+    let dir = args.dir.unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("lakepatrol-power-cuts-{}", std::process::id()))
+    });
+    let report = firmware_sim::power_cuts::run(&writer, &dir, args.trials, args.max_ms, args.seed)?;
+    if args.json {
+        println!("{}", json(&report)?);
+    } else {
+        println!("{}", report.line());
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli: Cli = match onboard::boat::command_line::parse("firmware_sim") {
         Ok(cli) => cli,
@@ -787,6 +830,7 @@ fn main() -> ExitCode {
         Command::Batteries(args) => run_batteries(args),
         Command::Water(args) => run_water(args),
         Command::Survey(args) => run_survey(args),
+        Command::PowerCuts(args) => run_power_cuts(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -93,9 +93,16 @@ fn check_tree(binary: &Path, path: &mut Vec<String>) -> usize {
 #[test]
 fn every_subcommand_of_firmware_sim_and_sim_boat_has_a_true_help() {
     let sim = PathBuf::from(env!("CARGO_BIN_EXE_firmware_sim"));
-    assert_eq!(check_tree(&sim, &mut Vec::new()), 10);
+    assert_eq!(check_tree(&sim, &mut Vec::new()), 11);
     assert_eq!(
         check_tree(Path::new(env!("CARGO_BIN_EXE_sim_boat")), &mut Vec::new()),
+        1
+    );
+    assert_eq!(
+        check_tree(
+            Path::new(env!("CARGO_BIN_EXE_store_writer")),
+            &mut Vec::new()
+        ),
         1
     );
     // The choices of the enum flags are named, with what each does.
