@@ -24,6 +24,53 @@ impl ArgError {
     }
 }
 
+/// A policy name the simulator does not know (the flag that gave it is the
+/// caller's to name: clap names it).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{name:?} is not a policy: expected {expected}")]
+pub struct UnknownPolicy {
+    pub name: String,
+    /// The grammar of the names it knows.
+    pub expected: &'static str,
+}
+
+/// Why a mission could not run to its end.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MissionError {
+    /// The ground truth refused the mission (fleet, map, a step).
+    #[error(transparent)]
+    Env(#[from] crate::env::ConfigError),
+    /// A boat's `boat.toml`, as the simulator wrote it, was refused.
+    #[error("boat {boat}: boat.toml: {source}")]
+    BoatToml {
+        boat: usize,
+        source: onboard::boat::config::ConfigError,
+    },
+    /// A boat could not be assembled.
+    #[error(transparent)]
+    Boat(#[from] onboard::boat::error::BoatError),
+    /// The model of the centralized reference.
+    #[error("{}: {source}", path.display())]
+    Model {
+        path: PathBuf,
+        source: onboard::boat::model::ModelError,
+    },
+    /// A file, socket or process of the mission (`what` says which).
+    #[error("{what}: {source}")]
+    Io {
+        what: String,
+        source: std::io::Error,
+    },
+    /// A boat process broke the lock-step (exited, fell silent, answered
+    /// something malformed, or commanded what its autopilot did not hear).
+    #[error("boat {boat}: {what}")]
+    Process { boat: usize, what: String },
+    /// What this runner cannot do yet.
+    #[error("{0}")]
+    Unsupported(&'static str),
+}
+
 /// Why a simulator command could not do its work.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -31,7 +78,7 @@ pub enum SimError {
     #[error(transparent)]
     Arg(#[from] ArgError),
     #[error("--policy {0}")]
-    Policy(#[from] crate::policy::UnknownPolicy),
+    Policy(#[from] UnknownPolicy),
     /// The ground truth refused the fleet, map or a step.
     #[error(transparent)]
     Env(#[from] crate::env::ConfigError),
@@ -56,9 +103,8 @@ pub enum SimError {
     /// A lake file (map, outline) was refused.
     #[error(transparent)]
     Lake(#[from] shore::ShoreError),
-    #[cfg(feature = "missions")]
     #[error(transparent)]
-    Mission(#[from] crate::mission::MissionError),
+    Mission(#[from] MissionError),
     /// A worker thread of an evaluation panicked (a bug, reported, not hidden).
     #[error("an episode thread panicked")]
     Panicked,

@@ -10,7 +10,7 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
 use crate::env::Env;
-use crate::error::{ArgError, SimError};
+use crate::error::{ArgError, SimError, UnknownPolicy};
 
 /// A policy that commands every boat of an environment.
 pub trait SimPolicy {
@@ -368,17 +368,14 @@ pub enum PolicyName {
 /// What [`PolicyName`] accepts, for its errors.
 pub const POLICY_GRAMMAR: &str = "lawnmower, greedy, random, rollout[:SAMPLES ≥ 1], planner[:ITERATIONS[:HORIZON ≥ 1[:DISCOUNT in (0, 1]]]], planner-carry[:…], a FILE.onnx or FILE.onnx+planner[:…]";
 
-/// A name [`PolicyName`] does not know (the flag that gave it is the
-/// caller's to name: clap names it).
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0:?} is not a policy: expected {POLICY_GRAMMAR}")]
-pub struct UnknownPolicy(pub String);
-
 impl std::str::FromStr for PolicyName {
     type Err = UnknownPolicy;
 
     fn from_str(name: &str) -> Result<PolicyName, UnknownPolicy> {
-        let unknown = || UnknownPolicy(name.to_string());
+        let unknown = || UnknownPolicy {
+            name: name.to_string(),
+            expected: POLICY_GRAMMAR,
+        };
         let budget = |rest: &str| -> Result<PlannerConfig, UnknownPolicy> {
             match rest.strip_prefix(':') {
                 None if rest.is_empty() => Ok(PlannerConfig::default()),

@@ -37,42 +37,7 @@ use crate::policy::{
 };
 use sim_io::SimRadio;
 
-/// Why a mission could not run to its end.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum MissionError {
-    /// The ground truth refused the mission (fleet, map, a step).
-    #[error(transparent)]
-    Env(#[from] crate::env::ConfigError),
-    /// A boat's `boat.toml`, as the simulator wrote it, was refused.
-    #[error("boat {boat}: boat.toml: {source}")]
-    BoatToml {
-        boat: usize,
-        source: onboard::boat::config::ConfigError,
-    },
-    /// A boat could not be assembled.
-    #[error(transparent)]
-    Boat(#[from] onboard::boat::error::BoatError),
-    /// The model of the centralized reference.
-    #[error("{}: {source}", path.display())]
-    Model {
-        path: PathBuf,
-        source: onboard::boat::model::ModelError,
-    },
-    /// A file, socket or process of the mission (`what` says which).
-    #[error("{what}: {source}")]
-    Io {
-        what: String,
-        source: std::io::Error,
-    },
-    /// A boat process broke the lock-step (exited, fell silent, answered
-    /// something malformed, or commanded what its autopilot did not hear).
-    #[error("boat {boat}: {what}")]
-    Process { boat: usize, what: String },
-    /// What this runner cannot do yet.
-    #[error("{0}")]
-    Unsupported(&'static str),
-}
+pub use crate::error::MissionError;
 
 /// What the boats patrol with.
 #[derive(Debug, Clone, PartialEq)]
