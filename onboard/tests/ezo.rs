@@ -165,6 +165,8 @@ fn a_garbled_reply_is_never_a_value() {
         let m = r.get(Parameter::Ph);
         assert_eq!(m.quality, Quality::SensorError, "{bytes:?}");
         assert!(m.value.is_nan(), "{bytes:?}");
+        // Every sensor error keeps why (the fuzzer found "nan" without one).
+        assert_eq!(ezo.fault(Parameter::Ph), Some(Fault::Garbled), "{bytes:?}");
         done(ezo);
     }
 }

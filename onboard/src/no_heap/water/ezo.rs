@@ -234,7 +234,12 @@ impl<I: I2c, D: DelayNs> Ezo<I, D> {
         let len = self.command(circuit.address, b"R", circuit.read_ms, &mut reply)?;
         let text = core::str::from_utf8(&reply[1..1 + len]).map_err(|_| Fault::Garbled)?;
         let first = text.split(',').next().unwrap_or("").trim();
-        first.parse::<f32>().map_err(|_| Fault::Garbled)
+        // "nan" and "inf" parse as floats; no circuit sends them.
+        first
+            .parse::<f32>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or(Fault::Garbled)
     }
 
     /// `circuit`'s measurement, `celsius` told to it first where it
