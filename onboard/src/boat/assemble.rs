@@ -367,6 +367,16 @@ impl Boat {
             for note in sampler.poll(now_ms, step, self.agent.waypoint(), here) {
                 self.journal.say(Level::Error, format_args!("{note}"));
             }
+            // Each station sample's good values to the ground station.
+            if let Some(sample) = sampler.take_station()
+                && let Some(v) = vessel.autopilot()
+            {
+                for (p, m) in sample.reading.iter() {
+                    if let Some(value) = m.ok() {
+                        v.state.tell_float(p.name(), value);
+                    }
+                }
+            }
         }
         if self.step_of(now_ms) != self.logged_step {
             self.once_a_step(now_ms, radio, vessel);

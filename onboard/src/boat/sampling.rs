@@ -194,6 +194,8 @@ pub struct Sampler {
     arrived: Option<(Cell, u64, bool)>,
     counts: SampleCounts,
     refusal_said: bool,
+    /// The last station sample stored, until [`Sampler::take_station`].
+    last_station: Option<Sample>,
 }
 
 impl std::fmt::Debug for Sampler {
@@ -247,6 +249,7 @@ impl Sampler {
                 arrived: None,
                 counts: SampleCounts::default(),
                 refusal_said: false,
+                last_station: None,
             },
             notes,
         ))
@@ -259,6 +262,12 @@ impl Sampler {
 
     pub fn has_probes(&self) -> bool {
         self.probes.is_some()
+    }
+
+    /// The station sample stored since the last call, if any (the boat
+    /// tells its values to the ground station).
+    pub fn take_station(&mut self) -> Option<Sample> {
+        self.last_station.take()
     }
 
     pub fn counts(&self) -> SampleCounts {
@@ -301,7 +310,10 @@ impl Sampler {
             };
             match self.store.append(&sample) {
                 Ok(()) => match p.kind {
-                    SampleKind::Station => self.counts.station += 1,
+                    SampleKind::Station => {
+                        self.counts.station += 1;
+                        self.last_station = Some(sample);
+                    }
                     SampleKind::EnRoute => self.counts.en_route += 1,
                 },
                 Err(e) => {

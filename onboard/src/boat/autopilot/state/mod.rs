@@ -389,6 +389,12 @@ impl AutopilotState {
         self.reporting.tell(name, value);
     }
 
+    /// Queues a measured value for the ground station (NAMED_VALUE_FLOAT,
+    /// name at most 10 characters), sent with the next outgoing.
+    pub fn tell_float(&mut self, name: &'static str, value: f32) {
+        self.reporting.tell_float(name, value);
+    }
+
     /// What to send at `now_ms`: our HEARTBEAT when due, the operator's
     /// messages, and the waypoint when due and the autopilot is in GUIDED.
     pub fn outgoing(&mut self, now_ms: u64, out: &mut Vec<MavMessage>) {

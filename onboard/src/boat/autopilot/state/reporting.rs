@@ -2,13 +2,14 @@
 //! its own HEARTBEAT (an onboard computer, every `heartbeat_every_ms`),
 //! the operator's lines (STATUSTEXT: at most one a second, the same text
 //! at most once in 30 s, at most 8 waiting, ASCII and 50 characters), and
-//! the step's named values (NAMED_VALUE_INT).
+//! the step's named values (NAMED_VALUE_INT) and each station sample's
+//! values (NAMED_VALUE_FLOAT: `temp`, `ph`, `do`, `orp`, `ec`).
 
 use std::collections::VecDeque;
 
 use mavlink::dialects::ardupilotmega::{
     HEARTBEAT_DATA, MavAutopilot, MavMessage, MavModeFlag, MavSeverity, MavState, MavType,
-    NAMED_VALUE_INT_DATA, STATUSTEXT_DATA,
+    NAMED_VALUE_FLOAT_DATA, NAMED_VALUE_INT_DATA, STATUSTEXT_DATA,
 };
 
 use super::AutopilotStats;
@@ -30,6 +31,7 @@ pub(super) struct Reporting {
     status_sent_at: Option<u64>,
     status_recent: VecDeque<(u64, String)>,
     named: Vec<(&'static str, i32)>,
+    floats: Vec<(&'static str, f32)>,
 }
 
 impl Reporting {
@@ -70,6 +72,12 @@ impl Reporting {
     pub(super) fn tell(&mut self, name: &'static str, value: i32) {
         self.named.retain(|(n, _)| *n != name);
         self.named.push((name, value));
+    }
+
+    /// Queues a measured value (the latest per name goes).
+    pub(super) fn tell_float(&mut self, name: &'static str, value: f32) {
+        self.floats.retain(|(n, _)| *n != name);
+        self.floats.push((name, value));
     }
 
     /// What is due at `now_ms` into `out`: the HEARTBEAT, one operator
@@ -117,6 +125,13 @@ impl Reporting {
                 name: name.into(),
             }));
         }
+        for (name, value) in self.floats.drain(..) {
+            out.push(MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
+                time_boot_ms: uptime,
+                value,
+                name: name.into(),
+            }));
+        }
     }
 }
 
@@ -131,6 +146,34 @@ mod tests {
                 _ => None,
             })
             .collect()
+    }
+
+    #[test]
+    fn measured_values_go_as_named_floats_the_latest_per_name() {
+        let mut r = Reporting::default();
+        let mut stats = AutopilotStats::default();
+        let mut out = Vec::new();
+        r.tell_float("ph", 7.5);
+        r.tell_float("do", 6.25);
+        r.tell_float("ph", 7.75);
+        r.outgoing(0, 1000, true, &mut stats, &mut out);
+        let floats: Vec<(String, f32)> = out
+            .iter()
+            .filter_map(|m| match m {
+                MavMessage::NAMED_VALUE_FLOAT(v) => {
+                    Some((v.name.to_str().unwrap_or("").to_string(), v.value))
+                }
+                _ => None,
+            })
+            .collect();
+        assert_eq!(floats, [("do".to_string(), 6.25), ("ph".to_string(), 7.75)]);
+        // Sent once.
+        out.clear();
+        r.outgoing(2000, 1000, true, &mut stats, &mut out);
+        assert!(
+            !out.iter()
+                .any(|m| matches!(m, MavMessage::NAMED_VALUE_FLOAT(_)))
+        );
     }
 
     #[test]
