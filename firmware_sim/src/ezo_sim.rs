@@ -331,3 +331,48 @@ pub fn boat_probes(
         }));
     (probes, here)
 }
+
+/// A vessel whose every position read also tells a boat's simulated
+/// probes where they are ([`boat_probes`]'s handle): the boat's sampler
+/// reads the position just before it starts a reading, so the probes are
+/// in the water of the cell the boat is in.
+#[cfg(feature = "missions")]
+pub struct ProbeTracking<V> {
+    pub vessel: V,
+    pub at: ProbesAt,
+}
+
+#[cfg(feature = "missions")]
+impl<V: onboard::no_heap::ports::ErrorType> onboard::no_heap::ports::ErrorType
+    for ProbeTracking<V>
+{
+    type Error = V::Error;
+}
+
+#[cfg(feature = "missions")]
+impl<V: onboard::no_heap::ports::Vessel> onboard::no_heap::ports::Vessel for ProbeTracking<V> {
+    fn position(&mut self) -> Option<protocol::Cell> {
+        let cell = self.vessel.position();
+        self.at.set(cell);
+        cell
+    }
+    fn charge(&mut self) -> Option<onboard::no_heap::ports::Charge> {
+        self.vessel.charge()
+    }
+    fn command(&mut self, waypoint: protocol::Cell) -> Result<(), Self::Error> {
+        self.vessel.command(waypoint)
+    }
+}
+
+#[cfg(feature = "missions")]
+impl<V: onboard::boat::ports::BoatVessel> onboard::boat::ports::BoatVessel for ProbeTracking<V> {
+    fn service(&mut self, now_ms: u64) {
+        self.vessel.service(now_ms);
+    }
+    fn autopilot(&mut self) -> Option<&mut onboard::boat::autopilot::MavlinkVessel> {
+        self.vessel.autopilot()
+    }
+    fn fix(&mut self, now_ms: u64) -> Option<onboard::no_heap::water::sample::LatLonE7> {
+        self.vessel.fix(now_ms)
+    }
+}

@@ -20,7 +20,9 @@ use std::path::Path;
 use std::rc::Rc;
 use std::time::Duration;
 
-use onboard::boat::assemble::{BoatRadio, BoatVessel, Models, assemble, load_map, open_autopilot};
+use onboard::boat::assemble::{
+    Boat, BoatRadio, BoatVessel, Models, assemble, load_map, open_autopilot,
+};
 use onboard::boat::autopilot::MavlinkVessel;
 use onboard::boat::config as boat_config;
 use onboard::boat::drive::drive;
@@ -320,6 +322,29 @@ impl BoatVessel for WatchedAutopilot {
     fn autopilot(&mut self) -> Option<&mut MavlinkVessel> {
         Some(&mut self.autopilot)
     }
+    fn fix(&mut self, now_ms: u64) -> Option<onboard::no_heap::water::sample::LatLonE7> {
+        self.autopilot.state.fix(now_ms)
+    }
+}
+
+/// [`drive`], the vessel watched for the simulated probes when the boat
+/// has them.
+fn drive_tracked<V: BoatVessel>(
+    boat: &mut Boat,
+    clock: &mut HubClock,
+    radio: &mut HubRadio,
+    vessel: &mut V,
+    probes_at: Option<crate::ezo_sim::ProbesAt>,
+) -> Result<(), HubError> {
+    match probes_at {
+        Some(at) => drive(
+            boat,
+            clock,
+            radio,
+            &mut crate::ezo_sim::ProbeTracking { vessel, at },
+        ),
+        None => drive(boat, clock, radio, vessel),
+    }
 }
 
 /// Why a boat process of a mission stopped.
@@ -335,7 +360,15 @@ pub enum SimBoatError {
 /// reads it; its `[link]`, if any, is not opened) assembled and driven on
 /// the hub at `hub`, with its `[autopilot]` over MAVLink when it has one,
 /// else the hub's position and battery.
-pub fn run_boat(config: &Path, hub_addr: &str) -> Result<(), SimBoatError> {
+///
+/// With `water_seed`, a boat whose `boat.toml` has `[samples]` is fitted
+/// with simulated probes in that mission's water (the in-process runner's
+/// water and probe noise, so both runners store the same samples).
+pub fn run_boat(
+    config: &Path,
+    hub_addr: &str,
+    water_seed: Option<u64>,
+) -> Result<(), SimBoatError> {
     let cfg = boat_config::load(config).map_err(BoatError::from)?;
     let (map, geo) = load_map(&cfg)?;
     let socket = UdpSocket::bind("127.0.0.1:0")
@@ -358,7 +391,27 @@ pub fn run_boat(config: &Path, hub_addr: &str) -> Result<(), SimBoatError> {
         autopilot,
         hub: hub.clone(),
     });
+    let cell_m = f64::from(map.cell_size_m());
+    let truth = match water_seed {
+        Some(seed) if cfg.samples.is_some() => Some(Rc::new(crate::water::mission_truth(
+            &map,
+            seed,
+            cfg.mission_steps,
+            cfg.timing.step_ms,
+        ))),
+        _ => None,
+    };
     let mut boat = assemble(&cfg, map, &mut Models::default())?;
+    let probes_at = truth.map(|truth| {
+        let (probes, at) = crate::ezo_sim::boat_probes(
+            truth,
+            crate::water::probe_seed(water_seed.unwrap_or(0), cfg.boat_id),
+            cell_m,
+            cfg.timing.t0_ms,
+        );
+        boat.set_probes(Box::new(probes));
+        at
+    });
     let sink = hub.clone();
     boat.set_tap(Box::new(move |_now_ms, agent, events| {
         let (plan, marks) = agent.last_decision();
@@ -388,12 +441,12 @@ pub fn run_boat(config: &Path, hub_addr: &str) -> Result<(), SimBoatError> {
             // mission starts.
             vessel.autopilot.service(0);
             hub.borrow().send(&ready)?;
-            drive(&mut boat, &mut clock, &mut radio, &mut vessel)?;
+            drive_tracked(&mut boat, &mut clock, &mut radio, &mut vessel, probes_at)?;
         }
         None => {
             hub.borrow().send(&ready)?;
             let mut vessel = HubVessel(hub.clone());
-            drive(&mut boat, &mut clock, &mut radio, &mut vessel)?;
+            drive_tracked(&mut boat, &mut clock, &mut radio, &mut vessel, probes_at)?;
         }
     }
     Ok(())

@@ -76,6 +76,8 @@ struct Processes {
     stats: Vec<Stats>,
     timing: onboard::no_heap::agent::Timing,
     autopilots: Vec<SimAutopilot>,
+    /// The mission's seed, for the boats' simulated probes (`--samples`).
+    water_seed: Option<u64>,
 }
 
 fn io(what: &str) -> impl Fn(std::io::Error) -> MissionError + '_ {
@@ -97,11 +99,16 @@ impl Processes {
         std::fs::write(&path, text).map_err(io("boat config"))?;
         let log = std::fs::File::create(self.loopback.workdir.join(format!("boat{i}.log")))
             .map_err(io("boat log"))?;
-        let child = Command::new(&self.loopback.sim_boat)
+        let mut command = Command::new(&self.loopback.sim_boat);
+        command
             .arg("--config")
             .arg(&path)
             .arg("--hub")
-            .arg(&self.hub)
+            .arg(&self.hub);
+        if let Some(seed) = self.water_seed {
+            command.arg("--water-seed").arg(seed.to_string());
+        }
+        let child = command
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(log)
@@ -360,14 +367,12 @@ pub fn run_processes(
     spec: &MissionSpec,
     loopback: &Loopback,
 ) -> Result<MissionReport, MissionError> {
-    if spec.samples.is_some() {
-        return Err(MissionError::Unsupported(
-            "--samples: the boat processes have no simulated probes yet; sample with --runner inprocess",
-        ));
-    }
     let env = mission_env(map.clone(), spec)?;
     let n = spec.agents;
     std::fs::create_dir_all(&loopback.workdir).map_err(io("workdir"))?;
+    if let Some(dir) = &spec.samples {
+        std::fs::create_dir_all(dir).map_err(io("the samples folder"))?;
+    }
     let socket = UdpSocket::bind("127.0.0.1:0").map_err(io("hub socket"))?;
     socket
         .set_read_timeout(Some(REPLY_TIMEOUT))
@@ -430,6 +435,7 @@ pub fn run_processes(
         stats: vec![Stats::default(); n],
         timing: t,
         autopilots,
+        water_seed: spec.samples.as_ref().map(|_| spec.seed),
     };
     for i in 0..n {
         fleet.spawn(i)?;

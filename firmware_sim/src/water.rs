@@ -214,6 +214,31 @@ impl Truth {
     }
 }
 
+/// The water of a mission of `steps` steps of `step_ms` from `seed` over
+/// `map` (what both of the simulator's mission runners put their boats'
+/// probes in).
+pub fn mission_truth(
+    map: &onboard::no_heap::world::Map,
+    seed: u64,
+    steps: u32,
+    step_ms: u64,
+) -> Truth {
+    let cell = f64::from(map.cell_size_m());
+    Truth::new(
+        map.cols() as f64 * cell,
+        map.rows() as f64 * cell,
+        WaterSpec {
+            mission_s: f64::from(steps) * step_ms as f64 / 1000.0,
+            ..WaterSpec::new(seed)
+        },
+    )
+}
+
+/// The seed of boat `boat`'s probe noise in a mission of seed `seed`.
+pub fn probe_seed(seed: u64, boat: u8) -> u64 {
+    seed ^ (0x5052_4f42 + u64::from(boat))
+}
+
 /// Pictures of the truth on `map` (named `map_name`): each of
 /// `parameters` at the start, the middle and the end of the mission, on
 /// one colour range per parameter (its extremes over the three times), the

@@ -97,5 +97,37 @@ fn sampling_boats_patrol_as_before_and_store_what_the_water_is() {
     }
     let index = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(index.contains("samples.csv, samples.geojson") && index.contains("map_do.svg"));
+    // The same mission of boat processes stores the same samples, byte
+    // for byte: the same probes, water and noise on the same lock-step.
+    let processes = MissionSpec {
+        samples: Some(dir.join("processes")),
+        ..spec.clone()
+    };
+    let loopback = firmware_sim::loopback::Loopback {
+        sim_boat: firmware_sim::loopback::default_sim_boat(),
+        map_dir: shore::maps::resolve("ypacarai_14x10"),
+        workdir: dir.join("processes"),
+        restart: None,
+        mavlink: false,
+        autopilot_outage: None,
+    };
+    if loopback.sim_boat.is_file() {
+        let by_process =
+            firmware_sim::loopback::run_processes(map.clone(), &processes, &loopback).unwrap();
+        assert_eq!(by_process.trajectories, report.trajectories);
+        for i in 0..3 {
+            let a = std::fs::read(dir.join("boats").join(store_name(i))).unwrap();
+            let b = std::fs::read(dir.join("processes").join(store_name(i))).unwrap();
+            assert!(
+                a == b,
+                "boat {i}: the processes' store differs ({} against {} bytes)",
+                b.len(),
+                a.len()
+            );
+        }
+    } else {
+        assert!(std::env::var_os("CI").is_none(), "sim_boat is not built");
+        eprintln!("SKIPPED: sim_boat is not built");
+    }
     std::fs::remove_dir_all(dir).unwrap();
 }

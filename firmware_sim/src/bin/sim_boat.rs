@@ -24,6 +24,10 @@ struct Args {
     /// The simulator hub's UDP address (127.0.0.1:PORT).
     #[arg(long)]
     hub: String,
+    /// The mission's seed, when the boat's [samples] are to be taken with
+    /// simulated probes in that mission's water.
+    #[arg(long)]
+    water_seed: Option<u64>,
 }
 
 fn main() -> ExitCode {
@@ -34,7 +38,7 @@ fn main() -> ExitCode {
     let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info"))
         .format(|buf, r| writeln!(buf, "{:<5} {}", r.level(), r.args()))
         .try_init();
-    match firmware_sim::lockstep::run_boat(&args.config, &args.hub) {
+    match firmware_sim::lockstep::run_boat(&args.config, &args.hub, args.water_seed) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             log::error!("sim_boat: {e}");

@@ -256,15 +256,7 @@ pub fn store_name(i: usize) -> String {
 /// The mission's water: the truth of `spec`'s seed over `map`, living
 /// over the mission's length.
 pub fn mission_water(map: &Map, spec: &MissionSpec) -> crate::water::Truth {
-    let cell = f64::from(map.cell_size_m());
-    crate::water::Truth::new(
-        map.cols() as f64 * cell,
-        map.rows() as f64 * cell,
-        crate::water::WaterSpec {
-            mission_s: f64::from(spec.steps) * spec.timing.step_ms as f64 / 1000.0,
-            ..crate::water::WaterSpec::new(spec.seed)
-        },
-    )
+    crate::water::mission_truth(map, spec.seed, spec.steps, spec.timing.step_ms)
 }
 
 /// The boats of an in-process mission, polled by simulated time; each
@@ -344,7 +336,7 @@ pub fn run_inprocess(map: Arc<Map>, spec: &MissionSpec) -> Result<MissionReport,
         probes_at.push(water.as_ref().map(|truth| {
             let (probes, at) = crate::ezo_sim::boat_probes(
                 Rc::clone(truth),
-                spec.seed ^ (0x5052_4f42 + i as u64),
+                crate::water::probe_seed(spec.seed, i as u8),
                 f64::from(map.cell_size_m()),
                 spec.timing.t0_ms,
             );
