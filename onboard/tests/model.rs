@@ -388,7 +388,7 @@ fn a_missing_onnx_runtime_library_is_a_clear_error() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("ORT_DYLIB_PATH=/nonexistent/libonnxruntime.so is not a file"),
+        err.contains("ORT_DYLIB_PATH=/nonexistent/libonnxruntime.so: expected the path of a file"),
         "{err}"
     );
 }
