@@ -138,9 +138,56 @@ pub struct Comparison {
     pub paired: Vec<Paired>,
 }
 
-/// One thread's share: the policy's name and (episode, R, μ) of each of
-/// its episodes.
-type ThreadRun = (String, Vec<(u64, f32, f32)>);
+/// Runs a policy (made afresh on each of `jobs` threads by `make`) on
+/// episodes `0..episodes` of `seed`: thread j takes episodes j, j + jobs,
+/// j + 2·jobs, …, each scored by `score(env, policy, k)`. Returns the
+/// policy's name and the scores in episode order; the result does not
+/// depend on `jobs`.
+pub fn per_episode<F, S, T>(
+    map: &Arc<Map>,
+    cfg: &EnvConfig,
+    make: &F,
+    episodes: u64,
+    seed: u64,
+    jobs: usize,
+    score: &S,
+) -> Result<(String, Vec<T>), SimError>
+where
+    F: Fn(&Env) -> Result<Box<dyn SimPolicy>, SimError> + Sync,
+    S: Fn(&mut Env, &mut dyn SimPolicy, u64) -> Result<T, SimError> + Sync,
+    T: Send,
+{
+    let jobs = jobs.clamp(1, episodes.max(1) as usize);
+    type Share<T> = Result<(String, Vec<(u64, T)>), SimError>;
+    let chunks: Vec<Share<T>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..jobs)
+            .map(|j| {
+                s.spawn(move || {
+                    let mut env = Env::new(map.clone(), cfg.clone(), seed)?;
+                    let mut policy = make(&env)?;
+                    let mut out = Vec::new();
+                    for k in (j as u64..episodes).step_by(jobs) {
+                        out.push((k, score(&mut env, policy.as_mut(), k)?));
+                    }
+                    Ok((policy.name(), out))
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or(Err(SimError::Panicked)))
+            .collect()
+    });
+    let mut name = String::new();
+    let mut all = Vec::new();
+    for chunk in chunks {
+        let (n, scores) = chunk?;
+        name = n;
+        all.extend(scores);
+    }
+    all.sort_by_key(|e| e.0);
+    Ok((name, all.into_iter().map(|(_, t)| t).collect()))
+}
 
 /// Runs `policy` (made afresh on each of `jobs` threads by `make`) for
 /// episodes `0..episodes` of `seed`.
@@ -155,41 +202,17 @@ pub fn run_policy<F>(
 where
     F: Fn(&Env) -> Result<Box<dyn SimPolicy>, SimError> + Sync,
 {
-    let jobs = jobs.clamp(1, episodes.max(1) as usize);
     let started = std::time::Instant::now();
-    let chunks: Vec<Result<ThreadRun, SimError>> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..jobs)
-            .map(|j| {
-                s.spawn(move || {
-                    let mut env = Env::new(map.clone(), cfg.clone(), seed)?;
-                    let mut policy = make(&env)?;
-                    let mut out = Vec::new();
-                    // Episodes j, j + jobs, j + 2·jobs, …: each from its own seed.
-                    for k in (j as u64..episodes).step_by(jobs) {
-                        let r = run_episode(&mut env, policy.as_mut(), k, episode_seed(seed, k));
-                        out.push((k, r.reward, r.mu));
-                    }
-                    Ok((policy.name(), out))
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or(Err(SimError::Panicked)))
-            .collect()
-    });
-    let mut name = String::new();
-    let mut all = Vec::new();
-    for chunk in chunks {
-        let (n, episodes) = chunk?;
-        name = n;
-        all.extend(episodes);
-    }
-    all.sort_by_key(|e| e.0);
+    // Each episode from its own seed.
+    let score = |env: &mut Env, policy: &mut dyn SimPolicy, k: u64| {
+        let r = run_episode(env, policy, k, episode_seed(seed, k));
+        Ok((r.reward, r.mu))
+    };
+    let (policy, all) = per_episode(map, cfg, make, episodes, seed, jobs, &score)?;
     Ok(PolicyRun {
-        policy: name,
-        rewards: all.iter().map(|e| e.1).collect(),
-        mus: all.iter().map(|e| e.2).collect(),
+        policy,
+        rewards: all.iter().map(|e| e.0).collect(),
+        mus: all.iter().map(|e| e.1).collect(),
         seconds: started.elapsed().as_secs_f64(),
     })
 }

@@ -392,20 +392,16 @@ pub fn run_boat(
         hub: hub.clone(),
     });
     let cell_m = f64::from(map.cell_size_m());
-    let truth = match water_seed {
-        Some(seed) if cfg.samples.is_some() => Some(Rc::new(crate::water::mission_truth(
-            &map,
-            seed,
-            cfg.mission_steps,
-            cfg.timing.step_ms,
-        ))),
-        _ => None,
-    };
+    // The mission's water, when this boat samples it.
+    let water = water_seed.filter(|_| cfg.samples.is_some()).map(|seed| {
+        let truth = crate::water::mission_truth(&map, seed, cfg.mission_steps, cfg.timing.step_ms);
+        (seed, Rc::new(truth))
+    });
     let mut boat = assemble(&cfg, map, &mut Models::default())?;
-    let probes_at = truth.map(|truth| {
+    let probes_at = water.map(|(seed, truth)| {
         let (probes, at) = crate::ezo_sim::boat_probes(
             truth,
-            crate::water::probe_seed(water_seed.unwrap_or(0), cfg.boat_id),
+            crate::water::probe_seed(seed, cfg.boat_id),
             cell_m,
             cfg.timing.t0_ms,
         );

@@ -17,7 +17,7 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 use shore::estimate::{Observation, gaussian_process, inverse_distance, per_cell, rmse_r2};
 
-use crate::compare::Interval;
+use crate::compare::{Interval, per_episode};
 use crate::env::{Env, EnvConfig, episode_seed};
 use crate::error::SimError;
 use crate::eval::run_episode;
@@ -73,39 +73,23 @@ pub struct SurveyComparison {
     pub runs: Vec<PolicyScores>,
 }
 
-/// The truth's mean over the mission (steps 0..=n) at each water cell.
-fn mean_truth(map: &Map, truth: &Truth, p: Parameter, steps: u32, step_s: f64) -> Vec<f64> {
-    let cell = f64::from(map.cell_size_m());
-    let water: Vec<usize> = (0..map.len()).filter(|&i| map.is_water_index(i)).collect();
-    let mut sum = vec![0.0; water.len()];
+/// The truth's mean over the mission (steps 0..=n) at each water cell's
+/// centre (`points`).
+fn mean_truth(
+    points: &[(f64, f64)],
+    truth: &Truth,
+    p: Parameter,
+    steps: u32,
+    step_s: f64,
+) -> Vec<f64> {
+    let mut sum = vec![0.0; points.len()];
     for k in 0..=steps {
         let t = f64::from(k) * step_s;
-        for (s, &i) in sum.iter_mut().zip(&water) {
-            let c = map.cell(i);
-            *s += truth.value(
-                p,
-                (f64::from(c.col) + 0.5) * cell,
-                (f64::from(c.row) + 0.5) * cell,
-                t,
-            );
+        for (s, &(x, y)) in sum.iter_mut().zip(points) {
+            *s += truth.value(p, x, y, t);
         }
     }
     sum.iter().map(|s| s / f64::from(steps + 1)).collect()
-}
-
-/// The water cells' centres, metres.
-fn water_points(map: &Map) -> Vec<(f64, f64)> {
-    let cell = f64::from(map.cell_size_m());
-    (0..map.len())
-        .filter(|&i| map.is_water_index(i))
-        .map(|i| {
-            let c = map.cell(i);
-            (
-                (f64::from(c.col) + 0.5) * cell,
-                (f64::from(c.row) + 0.5) * cell,
-            )
-        })
-        .collect()
 }
 
 /// Scores `policy` on episode `k`.
@@ -155,8 +139,8 @@ fn score_episode(
             });
         }
     }
-    let points = water_points(map);
-    let target = mean_truth(map, &truth, p, steps, spec.step_s);
+    let points = shore::survey::water_centres(map);
+    let target = mean_truth(&points, &truth, p, steps, spec.step_s);
     let unfit = |e: shore::estimate::EstimateError| {
         SimError::Arg(crate::error::ArgError::new(
             "--parameter",
@@ -190,34 +174,12 @@ pub fn compare(
 ) -> Result<SurveyComparison, SimError> {
     let mut runs = Vec::new();
     for name in policies {
-        let jobs = spec.jobs.clamp(1, spec.episodes.max(1) as usize);
-        let chunks: Vec<Result<(String, Vec<EpisodeScore>), SimError>> = std::thread::scope(|s| {
-            let handles: Vec<_> = (0..jobs)
-                .map(|j| {
-                    s.spawn(move || {
-                        let mut env = Env::new(map.clone(), cfg.clone(), spec.seed)?;
-                        let mut policy = name.build(&env)?;
-                        let mut out = Vec::new();
-                        for k in (j as u64..spec.episodes).step_by(jobs) {
-                            out.push(score_episode(&mut env, policy.as_mut(), spec, k)?);
-                        }
-                        Ok((policy.name(), out))
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| h.join().unwrap_or(Err(SimError::Panicked)))
-                .collect()
-        });
-        let mut policy = String::new();
-        let mut episodes = Vec::new();
-        for c in chunks {
-            let (n, e) = c?;
-            policy = n;
-            episodes.extend(e);
-        }
-        episodes.sort_by_key(|e| e.episode);
+        let make = |env: &Env| name.build(env);
+        let score = |env: &mut Env, policy: &mut dyn crate::policy::SimPolicy, k: u64| {
+            score_episode(env, policy, spec, k)
+        };
+        let (policy, episodes) =
+            per_episode(map, cfg, &make, spec.episodes, spec.seed, spec.jobs, &score)?;
         eprintln!("{policy}: {} episodes", episodes.len());
         runs.push(PolicyScores { policy, episodes });
     }

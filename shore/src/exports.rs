@@ -6,12 +6,12 @@
 
 use std::path::{Path, PathBuf};
 
-use onboard::no_heap::water::sample::{Sample, SampleKind};
+use onboard::no_heap::water::sample::Sample;
 use onboard::no_heap::water::{Parameter, Quality};
 use serde_json::{Value, json};
 
 use crate::error::ShoreError;
-use crate::samples::quality_name;
+use crate::samples::{kind_name, quality_name};
 
 /// A parameter's column: its name and its unit.
 pub fn column(p: Parameter) -> &'static str {
@@ -32,13 +32,6 @@ pub fn iso_utc(ms: u64) -> Option<String> {
         "[year]-[month]-[day]T[hour]:[minute]:[second].[subsecond digits:3]Z"
     );
     t.format(&format).ok()
-}
-
-fn kind(k: SampleKind) -> &'static str {
-    match k {
-        SampleKind::Station => "station",
-        SampleKind::EnRoute => "en_route",
-    }
 }
 
 fn value(s: &Sample, p: Parameter) -> Option<f32> {
@@ -82,7 +75,7 @@ pub fn csv_text(samples: &[Sample]) -> Result<String, ShoreError> {
         let mut row = vec![
             s.boat.to_string(),
             s.epoch.to_string(),
-            kind(s.kind).to_string(),
+            kind_name(s.kind).to_string(),
             s.seq.to_string(),
             s.step.to_string(),
             s.utc_ms.and_then(iso_utc).unwrap_or_default(),
@@ -117,7 +110,7 @@ pub fn geojson_value(samples: &[Sample]) -> Value {
             let mut props = serde_json::Map::new();
             props.insert("boat".into(), json!(s.boat));
             props.insert("epoch".into(), json!(s.epoch));
-            props.insert("kind".into(), json!(kind(s.kind)));
+            props.insert("kind".into(), json!(kind_name(s.kind)));
             props.insert("seq".into(), json!(s.seq));
             props.insert("step".into(), json!(s.step));
             props.insert("utc".into(), json!(s.utc_ms.and_then(iso_utc)));

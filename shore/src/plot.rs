@@ -139,29 +139,9 @@ fn draw(
     }
     // The colour scale: a vertical bar from 0 (top) to max, with its unit.
     let (sx, sy, sh) = (w + 16, TITLE_PX + 22, 120);
-    root.draw(&Text::new(
-        layer.unit.clone(),
-        (w + 12, TITLE_PX + 2),
-        font(12),
-    ))?;
-    for k in 0..sh {
-        let x = k as f32 / (sh - 1) as f32;
-        root.draw(&Rectangle::new(
-            [(sx, sy + k), (sx + 18, sy + k + 1)],
-            shade(x).filled(),
-        ))?;
-    }
-    root.draw(&Rectangle::new(
-        [(sx, sy), (sx + 18, sy + sh)],
-        BLACK.stroke_width(1),
-    ))?;
     let top = layer.max.max(1);
-    for value in [0, top / 2, top] {
-        let frac = value as f32 / top as f32;
-        let y = sy + (frac * (sh - 1) as f32) as i32;
-        root.draw(&PathElement::new(vec![(sx + 18, y), (sx + 23, y)], BLACK))?;
-        root.draw(&Text::new(value.to_string(), (sx + 27, y - 6), font(12)))?;
-    }
+    let ticks = [0, top / 2, top].map(|v| (f64::from(v) / f64::from(top), v.to_string()));
+    colour_scale(&root, (w, sh), &layer.unit, |x| shade(x as f32), &ticks)?;
     // The legend: each boat's colour, the markers, land.
     let mut y = sy + sh + 18;
     for id in 0..boats {
@@ -207,6 +187,41 @@ fn draw(
 }
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+
+/// A picture's colour scale right of a map `w` px wide: its unit above, a
+/// bar `sh` px tall coloured by `colour(fraction from the top)`, and each
+/// tick (fraction from the top, label) beside it.
+fn colour_scale(
+    root: &Area<'_>,
+    (w, sh): (i32, i32),
+    unit: &str,
+    colour: impl Fn(f64) -> RGBColor,
+    ticks: &[(f64, String)],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let (sx, sy) = (w + 16, TITLE_PX + 22);
+    root.draw(&Text::new(
+        unit.to_string(),
+        (w + 12, TITLE_PX + 2),
+        font(12),
+    ))?;
+    for k in 0..sh {
+        let x = f64::from(k) / f64::from(sh - 1);
+        root.draw(&Rectangle::new(
+            [(sx, sy + k), (sx + 18, sy + k + 1)],
+            colour(x).filled(),
+        ))?;
+    }
+    root.draw(&Rectangle::new(
+        [(sx, sy), (sx + 18, sy + sh)],
+        BLACK.stroke_width(1),
+    ))?;
+    for (frac, label) in ticks {
+        let y = sy + (frac * f64::from(sh - 1)) as i32;
+        root.draw(&PathElement::new(vec![(sx + 18, y), (sx + 23, y)], BLACK))?;
+        root.draw(&Text::new(label.clone(), (sx + 27, y - 6), font(12)))?;
+    }
+    Ok(())
+}
 
 /// The distance bar at height `by`: about a fifth of the map, in cells and
 /// metres.
@@ -339,36 +354,12 @@ fn draw_field(path: &Path, map: &Map, field: &Field<'_>) -> Result<(), Box<dyn s
         );
         root.draw(&Circle::new(centre, ring, BLACK.stroke_width(1)))?;
     }
-    // The scale: top is the range's high end.
+    // The scale: top is the range's high end, three significant digits of
+    // its span.
     let (sx, sy, sh) = (w + 16, TITLE_PX + 22, 160);
-    root.draw(&Text::new(
-        field.unit.to_string(),
-        (w + 12, TITLE_PX + 2),
-        font(12),
-    ))?;
-    for k in 0..sh {
-        let x = 1.0 - f64::from(k) / f64::from(sh - 1);
-        root.draw(&Rectangle::new(
-            [(sx, sy + k), (sx + 18, sy + k + 1)],
-            viridis(x).filled(),
-        ))?;
-    }
-    root.draw(&Rectangle::new(
-        [(sx, sy), (sx + 18, sy + sh)],
-        BLACK.stroke_width(1),
-    ))?;
-    // Three significant digits of the scale's span.
     let decimals = (2.0 - span.log10().floor()).clamp(0.0, 8.0) as usize;
-    for frac in [0.0, 0.5, 1.0] {
-        let y = sy + (frac * f64::from(sh - 1)) as i32;
-        let value = hi - frac * (hi - lo);
-        root.draw(&PathElement::new(vec![(sx + 18, y), (sx + 23, y)], BLACK))?;
-        root.draw(&Text::new(
-            format!("{value:.decimals$}"),
-            (sx + 27, y - 6),
-            font(12),
-        ))?;
-    }
+    let ticks = [0.0, 0.5, 1.0].map(|f: f64| (f, format!("{:.decimals$}", hi - f * (hi - lo))));
+    colour_scale(&root, (w, sh), field.unit, |x| viridis(1.0 - x), &ticks)?;
     let mut y = sy + sh + 18;
     if !field.points.is_empty() {
         root.draw(&Circle::new((sx + 11, y + 6), 4, BLACK.stroke_width(1)))?;

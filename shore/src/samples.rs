@@ -76,7 +76,8 @@ CREATE TABLE IF NOT EXISTS samples (
     PRIMARY KEY (boat, epoch, kind, seq)
 );";
 
-fn kind_name(kind: SampleKind) -> &'static str {
+/// A sample kind's name in the tables.
+pub fn kind_name(kind: SampleKind) -> &'static str {
     match kind {
         SampleKind::Station => "station",
         SampleKind::EnRoute => "en_route",

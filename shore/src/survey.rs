@@ -45,6 +45,22 @@ fn place(map: &Map, frame: Option<&GeoFrame>, s: &Sample) -> (f64, f64) {
     (point.col * cell, point.row * cell)
 }
 
+/// The centre of every water cell of `map`, metres (x east, y south of
+/// its north-west corner), in cell order: where the maps are estimated.
+pub fn water_centres(map: &Map) -> Vec<(f64, f64)> {
+    let cell = f64::from(map.cell_size_m());
+    (0..map.len())
+        .filter(|&i| map.is_water_index(i))
+        .map(|i| {
+            let c = map.cell(i);
+            (
+                (f64::from(c.col) + 0.5) * cell,
+                (f64::from(c.row) + 0.5) * cell,
+            )
+        })
+        .collect()
+}
+
 /// The map of `parameter` from the good (`ok`) values of `samples`; `None`
 /// if none has one.
 pub fn survey(
@@ -66,16 +82,7 @@ pub fn survey(
     }
     let cell = f64::from(map.cell_size_m());
     let water: Vec<usize> = (0..map.len()).filter(|&i| map.is_water_index(i)).collect();
-    let points: Vec<(f64, f64)> = water
-        .iter()
-        .map(|&i| {
-            let c = map.cell(i);
-            (
-                (f64::from(c.col) + 0.5) * cell,
-                (f64::from(c.row) + 0.5) * cell,
-            )
-        })
-        .collect();
+    let points = water_centres(map);
     let e = gaussian_process(&per_cell(&obs, cell), &points).map_err(|e| ShoreError::Content {
         file: None,
         what: format!("{} map: {e}", parameter.name()),
